@@ -10,18 +10,13 @@
 #include <functional>
 #include <thread>
 
-#include "bus/register_io.hpp"
 #include "commands.hpp"
-#include "core/units.hpp"
-#include "devices/adxl345/registers.hpp"
-#include "devices/hmc5883l/registers.hpp"
-#include "devices/itg3200/registers.hpp"
-#include "devices/qmc5883l/registers.hpp"
 #include "processing/output.hpp"
 #include "processing/processor.hpp"
 #include "record/export.hpp"
 #include "record/reader.hpp"
 #include "record/writer.hpp"
+#include "replay/chip_description.hpp"
 #include "replay/replay.hpp"
 #include "runtime/acquisition.hpp"
 #include "runtime/periodic_executor.hpp"
@@ -65,28 +60,6 @@ struct RunOptions {
 
 runtime::AcquisitionConfig loop_config(bool thesis_loop) {
   return thesis_loop ? runtime::AcquisitionConfig::thesis() : runtime::AcquisitionConfig{};
-}
-
-// The chip's registers as they stand, for the header (what produced the data).
-std::vector<std::pair<uint8_t, uint8_t>> snapshot(bus::I2cBus& bus, uint16_t address, uint8_t first, uint8_t last) {
-  std::vector<std::pair<uint8_t, uint8_t>> out;
-  bus::RegisterIo io(bus, address, "snapshot");
-  for (unsigned r = first; r <= last; ++r) {
-    auto v = io.read_u8(static_cast<uint8_t>(r));
-    if (v) out.emplace_back(static_cast<uint8_t>(r), *v);
-  }
-  return out;
-}
-
-std::string id_string(const devices::ProbedChip& c) {
-  std::string s;
-  for (const auto& r : c.id_registers)
-    for (uint8_t b : r.bytes) {
-      char h[4];
-      std::snprintf(h, sizeof h, "%02X", b);
-      s += h;
-    }
-  return s;
 }
 
 // The acquisition loop: the periodic task reads the chips into a ring, a
@@ -172,37 +145,7 @@ record::Header make_header(Session& s, const devices::ProbeReport& probe, device
   }
   h.extra.emplace_back(replay::kScheduleKey, replay::schedule_name(loop_config(thesis_loop).schedule));
   if (!s.turn().empty()) h.extra.emplace_back("emulator_turn", s.turn());
-  for (const auto& c : probe.chips) {
-    if (!c.address || (c.verdict != devices::Verdict::Genuine && c.verdict != devices::Verdict::Clone)) continue;
-    record::ChipInfo info;
-    info.part = c.found_part;
-    info.chip_id = id_string(c);
-    info.bus = s.bus().name();
-    info.address = *c.address;
-    if (c.role == "accelerometer" && stick.accel()) {
-      info.sensor = record::SensorId::Accel;
-      info.lsb_per_unit.fill(stick.accel()->lsb_per_g() / units::kStandardGravity_mps2);  // per m/s²
-      info.output_rate_hz = 1.0 / to_seconds(stick.accel()->sample_period());
-      info.registers = snapshot(s.bus(), info.address, 0x1D, 0x39);  // THRESH_TAP .. FIFO_STATUS
-    } else if (c.role == "magnetometer" && stick.hmc5883l()) {
-      info.sensor = record::SensorId::Mag;
-      info.lsb_per_unit.fill(stick.hmc5883l()->lsb_per_gauss() / units::kMicroteslaPerGauss);  // per µT
-      info.output_rate_hz = devices::hmc5883l::output_rate_hz(stick.hmc5883l()->config().rate);
-      info.registers = snapshot(s.bus(), info.address, 0x00, 0x02);  // CRA, CRB, MR (not the data: it would lock)
-    } else if (c.role == "magnetometer" && stick.qmc5883l()) {
-      info.sensor = record::SensorId::Mag;
-      info.registers = snapshot(s.bus(), info.address, 0x09, 0x0D);
-    } else if (c.role == "gyroscope" && stick.gyro()) {
-      info.sensor = record::SensorId::Gyro;
-      info.lsb_per_unit.fill(devices::itg3200::kSensitivity_lsb_per_dps * units::kDegPerRad);  // per rad/s
-      info.output_rate_hz = stick.gyro()->config().output_rate_hz();
-      info.registers = snapshot(s.bus(), info.address, 0x15, 0x17);
-      for (auto r : snapshot(s.bus(), info.address, 0x3E, 0x3E)) info.registers.push_back(r);
-    } else {
-      continue;
-    }
-    h.chips.push_back(std::move(info));
-  }
+  h.chips = replay::describe_chips(s.bus(), probe, stick);
   return h;
 }
 

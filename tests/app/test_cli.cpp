@@ -259,6 +259,22 @@ TEST(RecordExport, EachSensorAtItsOwnRateIntoCsvAndHdf5) {
   EXPECT_EQ(header.rfind("t_s,raw_x,raw_y,raw_z,x_mps2,y_mps2,z_mps2", 0), 0u) << header;
 }
 
+// The header's register snapshot reads the HMC5883L's MR, which locks its
+// data registers until all six are read (datasheet p.16): with no other
+// chip to start in between, a snapshot that left them locked recorded no
+// magnetometer sample at all.
+TEST(RecordExport, AMagnetometerAloneIsRecordedAtItsRate) {
+  const std::string dir = ::testing::TempDir() + "/imulab_record_mag_only";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  auto r = run_command({imulab_binary(), "record", "--bus", "sim", "--no-accel", "--no-gyro", "-o", dir + "/mag.imu",
+                        "--duration", "5"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto e = run_command({imulab_binary(), "export", dir + "/mag.imu", "--csv", dir + "/csv"});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NEAR(static_cast<double>(csv_rows(dir + "/csv/magnetometer.csv")), 15.0, 1.0);  // 3 Hz for 5 s
+}
+
 TEST(RecordExport, ACutRecordingExportsWhatIsReadableAndNamesTheOffset) {
   const std::string dir = ::testing::TempDir() + "/imulab_record_cut";
   std::filesystem::remove_all(dir);

@@ -13,11 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "bus/register_io.hpp"
-#include "core/units.hpp"
 #include "devices/probe/probe.hpp"
 #include "devices/stick/sensor_stick.hpp"
 #include "record/recording.hpp"
+#include "replay/chip_description.hpp"
 #include "replay/replay.hpp"
 #include "runtime/periodic_executor.hpp"
 #include "sim/stick.hpp"
@@ -31,64 +30,13 @@ struct Session {
   std::vector<devices::SensorSample> samples;
 };
 
-// The snapshot ranges and ID string of cmd_record's header.
-inline std::vector<std::pair<uint8_t, uint8_t>> snapshot(bus::I2cBus& bus, uint16_t address, uint8_t first,
-                                                         uint8_t last) {
-  std::vector<std::pair<uint8_t, uint8_t>> out;
-  bus::RegisterIo io(bus, address, "snapshot");
-  for (unsigned r = first; r <= last; ++r) {
-    auto v = io.read_u8(static_cast<uint8_t>(r));
-    if (v) out.emplace_back(static_cast<uint8_t>(r), *v);
-  }
-  return out;
-}
-
+// The header `imulab record` writes, less the host, time and calibration.
 inline record::Header header_of(bus::I2cBus& bus, const devices::ProbeReport& probe, devices::SensorStick& stick,
                                 runtime::Schedule schedule) {
   record::Header h;
   h.emulated = true;
   h.extra = {{kScheduleKey, schedule_name(schedule)}};
-  for (const auto& c : probe.chips) {
-    if (!c.address || (c.verdict != devices::Verdict::Genuine && c.verdict != devices::Verdict::Clone)) continue;
-    record::ChipInfo info;
-    info.part = c.found_part;
-    for (const auto& r : c.id_registers)
-      for (uint8_t b : r.bytes) {
-        char hx[4];
-        std::snprintf(hx, sizeof hx, "%02X", b);
-        info.chip_id += hx;
-      }
-    info.bus = bus.name();
-    info.address = *c.address;
-    if (c.role == "accelerometer" && stick.accel()) {
-      info.sensor = SensorId::Accel;
-      info.lsb_per_unit.fill(stick.accel()->lsb_per_g() / units::kStandardGravity_mps2);
-      info.output_rate_hz = 1.0 / to_seconds(stick.accel()->sample_period());
-      info.registers = snapshot(bus, info.address, 0x1D, 0x39);
-    } else if (c.role == "magnetometer" && stick.hmc5883l()) {
-      info.sensor = SensorId::Mag;
-      info.lsb_per_unit.fill(stick.hmc5883l()->lsb_per_gauss() / units::kMicroteslaPerGauss);
-      info.output_rate_hz = devices::hmc5883l::output_rate_hz(stick.hmc5883l()->config().rate);
-      info.registers = snapshot(bus, info.address, 0x00, 0x02);
-      // Reading MR locked the data registers (DS p.16 Table 17); read the
-      // six to release them, as the driver's own read-back does. (Without
-      // this a set that is not yet ready stays locked out for good.)
-      std::array<uint8_t, 6> stale{};
-      EXPECT_TRUE(bus::RegisterIo(bus, info.address, "snapshot").read(0x03, stale).ok());
-    } else if (c.role == "magnetometer" && stick.qmc5883l()) {
-      info.sensor = SensorId::Mag;
-      info.registers = snapshot(bus, info.address, 0x09, 0x0D);  // cmd_record gives no scale or rate for it
-    } else if (c.role == "gyroscope" && stick.gyro()) {
-      info.sensor = SensorId::Gyro;
-      info.lsb_per_unit.fill(devices::itg3200::kSensitivity_lsb_per_dps * units::kDegPerRad);
-      info.output_rate_hz = stick.gyro()->config().output_rate_hz();
-      info.registers = snapshot(bus, info.address, 0x15, 0x17);
-      for (auto r : snapshot(bus, info.address, 0x3E, 0x3E)) info.registers.push_back(r);
-    } else {
-      continue;
-    }
-    h.chips.push_back(std::move(info));
-  }
+  h.chips = describe_chips(bus, probe, stick);
   return h;
 }
 
