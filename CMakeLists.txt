@@ -36,6 +36,7 @@ foreach(layer estimation calib fusion runtime record replay processing stats eva
     add_subdirectory(src/${layer})
   endif()
 endforeach()
+add_subdirectory(web)  # the browser front ends, embedded (imulab_web_assets)
 add_subdirectory(apps/imulab)
 if(IMULAB_BUILD_BENCH)
   add_subdirectory(bench)
