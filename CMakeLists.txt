@@ -31,7 +31,7 @@ add_subdirectory(src/sim)
 add_subdirectory(src/devices)
 add_subdirectory(src/preload)
 # Later layers: each folder one CMake target (added as they land).
-foreach(layer estimation calib fusion runtime record replay processing stats eval)
+foreach(layer estimation calib fusion runtime record replay processing stats eval report study serve)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${layer}/CMakeLists.txt)
     add_subdirectory(src/${layer})
   endif()

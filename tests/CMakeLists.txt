@@ -14,7 +14,7 @@ endfunction()
 imulab_add_test(test_bus SOURCES bus/test_bus.cpp LIBS imulab_emulator LABELS unit)
 
 foreach(dir sim probe devices/adxl345 devices/hmc5883l devices/qmc5883l devices/itg3200 preload app
-            estimation calib fusion runtime record replay processing stats eval web)
+            estimation calib fusion runtime record replay processing stats eval web report study serve)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
