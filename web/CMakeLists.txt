@@ -26,25 +26,17 @@ endfunction()
 imulab_web_bundle(report)
 imulab_web_bundle(serve)
 
-# Every asset the program can serve or inline: name, file, MIME type.
+# Every asset the program can serve or inline, as NAME|FILE (the MIME type
+# follows from the name's extension: src/web/assets.cpp).
 set(IMULAB_WEB_ASSETS
-  "report.js|${IMULAB_WEB_OUT}/report.js|text/javascript"
-  "serve.js|${IMULAB_WEB_OUT}/serve.js|text/javascript"
-  "uPlot.min.css|${IMULAB_WEB_DIR}/node_modules/uplot/dist/uPlot.min.css|text/css"
+  "report.js|${IMULAB_WEB_OUT}/report.js"
+  "serve.js|${IMULAB_WEB_OUT}/serve.js"
+  "uPlot.min.css|${IMULAB_WEB_DIR}/node_modules/uplot/dist/uPlot.min.css"
 )
 file(GLOB static_files CONFIGURE_DEPENDS ${IMULAB_WEB_DIR}/static/*)
 foreach(f ${static_files})
   get_filename_component(n ${f} NAME)
-  get_filename_component(ext ${f} LAST_EXT)
-  set(type application/octet-stream)
-  if(ext STREQUAL ".html")
-    set(type "text/html; charset=utf-8")
-  elseif(ext STREQUAL ".css")
-    set(type text/css)
-  elseif(ext STREQUAL ".svg")
-    set(type image/svg+xml)
-  endif()
-  list(APPEND IMULAB_WEB_ASSETS "${n}|${f}|${type}")
+  list(APPEND IMULAB_WEB_ASSETS "${n}|${f}")
 endforeach()
 
 # The assets go into the binary with the assembler's .incbin: no hex dump
@@ -57,10 +49,9 @@ foreach(entry ${IMULAB_WEB_ASSETS})
   string(REPLACE "|" ";" parts "${entry}")
   list(GET parts 0 name)
   list(GET parts 1 file)
-  list(GET parts 2 type)
   string(APPEND incbin "    \".balign 16\\n imulab_web_asset_${i}_begin:\\n .incbin \\\"${file}\\\"\\n imulab_web_asset_${i}_end:\\n .byte 0\\n\"\n")
   string(APPEND table "extern \"C\" const char imulab_web_asset_${i}_begin[];\nextern \"C\" const char imulab_web_asset_${i}_end[];\n")
-  string(APPEND rows "    {\"${name}\", \"${type}\", {imulab_web_asset_${i}_begin, std::size_t(imulab_web_asset_${i}_end - imulab_web_asset_${i}_begin)}},\n")
+  string(APPEND rows "    {\"${name}\", {imulab_web_asset_${i}_begin, std::size_t(imulab_web_asset_${i}_end - imulab_web_asset_${i}_begin)}},\n")
   list(APPEND files ${file})
   math(EXPR i "${i} + 1")
 endforeach()

@@ -10,9 +10,16 @@ namespace imulab::web {
 
 struct Asset {
   std::string_view name;          // as served: "report.js", "index.html"
-  std::string_view content_type;  // HTTP Content-Type
+  std::string_view content_type;  // HTTP Content-Type, from the name's extension
   std::string_view bytes;
 };
+
+namespace detail {
+struct EmbeddedFile {  // what web/CMakeLists.txt generates
+  std::string_view name;
+  std::string_view bytes;
+};
+}  // namespace detail
 
 // Every embedded asset, in build order.
 std::span<const Asset> assets();

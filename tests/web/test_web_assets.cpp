@@ -18,8 +18,8 @@ TEST(WebAssets, EveryBundleAndStyleSheetIsEmbeddedWithItsType) {
     ASSERT_TRUE(a) << name;
     EXPECT_GT(a->bytes.size(), 1000u) << name;
   }
-  EXPECT_EQ(find_asset("report.js")->content_type, "text/javascript");
-  EXPECT_EQ(find_asset("uPlot.min.css")->content_type, "text/css");
+  EXPECT_EQ(find_asset("report.js")->content_type, "text/javascript; charset=utf-8");
+  EXPECT_EQ(find_asset("uPlot.min.css")->content_type, "text/css; charset=utf-8");
 }
 
 TEST(WebAssets, TheEmbeddedBytesAreTheFileExactly) {
