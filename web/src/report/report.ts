@@ -328,6 +328,16 @@ function draw(f: FigureJson, container: HTMLElement): uPlot {
     hooks: {
       drawAxes: [bandsHook(prepared, colours)],
       draw: [
+        // A frame round the plotting area, as on a printed graph.
+        (u: uPlot) => {
+          const ctx = u.ctx;
+          ctx.save();
+          ctx.strokeStyle = "rgba(0,0,0,0.55)";
+          ctx.lineWidth = Math.max(1, devicePixelRatio);
+          const b = u.bbox;
+          ctx.strokeRect(b.left + 0.5, b.top + 0.5, b.width - 1, b.height - 1);
+          ctx.restore();
+        },
         () => {
           if (container.dataset.drawn !== "error") container.dataset.drawn = "true";
         },
