@@ -113,9 +113,10 @@ Figure drift_figure() {
     a2 += 0.1 * (0.015 + noise(rng));
     run1.x.push_back(t);
     run1.y.push_back(a1);
-    // run 2 sampled at other instants, and missing from 40 s to 45 s
+    // run 2 sampled at other instants, and missing from 40 s to 45 s but
+    // for one reading at 42.5 s (drawn as a lone dot)
     run2.x.push_back(t + 0.05);
-    run2.y.push_back(t > 40.0 && t < 45.0 ? kNaN : a2);
+    run2.y.push_back(t > 40.0 && t < 45.0 && i != 425 ? kNaN : a2);
   }
   return Figure{.id = "gyro-drift",
                 .title = "Figure 26 — gyro angle while held still after a 30° turn",

@@ -150,28 +150,43 @@ function pathBuilder(style: Style, prepared: Prepared): uPlot.Series.PathBuilder
     const line = new Path2D();
     const dots = new Path2D();
     const radius = style === "points" ? 2.6 * devicePixelRatio : 2.2 * devicePixelRatio;
-    let pen = false;
+    const dot = (px: number, py: number) => {
+      dots.moveTo(px + radius, py);
+      dots.arc(px, py, radius, 0, 2 * Math.PI);
+    };
+    // A point with no neighbour to join (one reading between two gaps)
+    // would vanish from a line: it gets a dot.
+    let run = 0;
+    let lastX = 0;
+    let lastY = 0;
+    const endRun = () => {
+      if (style === "line" && run === 1) dot(lastX, lastY);
+      run = 0;
+    };
     for (let i = idx0; i <= idx1; i++) {
       const xv = xs[i];
       const yv = ys[i];
       if (yv === undefined) continue;
       if (yv === null || !finite(xv)) {
-        pen = false;
+        endRun();
         continue;
       }
       const px = u.valToPos(xv, sx, true);
       const py = u.valToPos(yv, "y", true);
       if (style !== "points") {
-        if (pen) line.lineTo(px, py);
+        if (run > 0) line.lineTo(px, py);
         else line.moveTo(px, py);
-        pen = true;
+        run++;
+        lastX = px;
+        lastY = py;
       }
-      if (style !== "line") {
-        dots.moveTo(px + radius, py);
-        dots.arc(px, py, radius, 0, 2 * Math.PI);
-      }
+      if (style !== "line") dot(px, py);
     }
-    if (style === "line") return { stroke: line, fill: null, clip: null };
+    endRun();
+    if (style === "line") {
+      line.addPath(dots);
+      return { stroke: line, fill: dots, clip: null };
+    }
     if (style === "points") return { stroke: dots, fill: dots, clip: null };
     line.addPath(dots);
     return { stroke: line, fill: dots, clip: null };
