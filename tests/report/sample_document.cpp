@@ -82,23 +82,23 @@ Figure ellipse_figure() {
 }
 
 Figure accuracy_figure() {
-  Series measured{.label = "mean of 100 readings", .style = SeriesStyle::Points};
-  Series ideal{.label = "reference", .style = SeriesStyle::Line};
+  Series bias{.label = "bias ± U (95 %)", .style = SeriesStyle::Points};
+  Series zero{.label = "no bias", .style = SeriesStyle::Line};
   for (int a = -80; a <= 80; a += 10) {
-    measured.x.push_back(a);
-    measured.y.push_back(a + 0.6 * std::sin(a * 0.05) + 0.2);
-    const double u = 0.4 + 0.004 * std::abs(a);
-    measured.y_low.push_back(measured.y.back() - u);
-    measured.y_high.push_back(measured.y.back() + u);
+    bias.x.push_back(a);
+    bias.y.push_back(0.6 * std::sin(a * 0.05) + 0.2);
+    const double u = 0.25 + 0.004 * std::abs(a);
+    bias.y_low.push_back(bias.y.back() - u);
+    bias.y_high.push_back(bias.y.back() + u);
   }
-  ideal.x = {-90, 90};
-  ideal.y = {-90, 90};
+  zero.x = {-90, 90};
+  zero.y = {0, 0};
   return Figure{.id = "accel-roll-accuracy",
-                .title = "Figure 20 — measured vs reference roll",
-                .caption = "Bands: expanded uncertainty U (k for 95 %).",
+                .title = "Figure 20 — bias of the roll angle against the reference angle",
+                .caption = "Mean of 100 readings minus the rig's angle; bars: expanded uncertainty U (k for 95 %).",
                 .x_label = "reference angle [°]",
-                .y_label = "measured roll [°]",
-                .series = {measured, ideal}};
+                .y_label = "bias [°]",
+                .series = {bias, zero}};
 }
 
 Figure drift_figure() {

@@ -193,7 +193,34 @@ function pathBuilder(style: Style, prepared: Prepared): uPlot.Series.PathBuilder
   };
 }
 
-function bandsHook(prepared: Prepared, colours: string[]) {
+// Intervals of discrete readings (style "points", or any series whose x
+// goes back) are error bars with caps, as measurement intervals are drawn
+// (NIST SP 1065 Fig. 14); a line's interval is a shaded band.
+function errorBars(u: uPlot, r: Prepared["raw"][number], sx: string, colour: string): void {
+  const ctx = u.ctx;
+  const cap = 3 * devicePixelRatio;
+  ctx.strokeStyle = colour;
+  ctx.globalAlpha = 0.75;
+  ctx.lineWidth = Math.max(1, devicePixelRatio);
+  ctx.beginPath();
+  for (let i = 0; i < r.x.length; i++) {
+    const lo = r.low![i];
+    const hi = r.high![i];
+    if (!finite(lo) || !finite(hi)) continue;
+    const px = u.valToPos(r.x[i], sx, true);
+    const p0 = u.valToPos(lo, "y", true);
+    const p1 = u.valToPos(hi, "y", true);
+    ctx.moveTo(px, p0);
+    ctx.lineTo(px, p1);
+    ctx.moveTo(px - cap, p0);
+    ctx.lineTo(px + cap, p0);
+    ctx.moveTo(px - cap, p1);
+    ctx.lineTo(px + cap, p1);
+  }
+  ctx.stroke();
+}
+
+function bandsHook(prepared: Prepared, colours: string[], styles: Style[]) {
   return (u: uPlot) => {
     const ctx = u.ctx;
     const sx = prepared.mode === 1 ? u.series[0].scale! : "x";
@@ -203,6 +230,10 @@ function bandsHook(prepared: Prepared, colours: string[]) {
     ctx.clip();
     prepared.raw.forEach((r, k) => {
       if (!r.low || !r.high || u.series[k + 1].show === false) return;
+      if (styles[k] === "points" || !increasing(r.x)) {
+        errorBars(u, r, sx, colours[k]);
+        return;
+      }
       ctx.fillStyle = colours[k];
       ctx.globalAlpha = BAND_ALPHA;
       // One polygon per run of points with both edges: along the upper edge,
@@ -341,7 +372,7 @@ function draw(f: FigureJson, container: HTMLElement): uPlot {
     cursor: prepared.mode === 1 ? { drag: { x: true, y: false } } : { show: false },
     padding: [12, 18, 0, 0],
     hooks: {
-      drawAxes: [bandsHook(prepared, colours)],
+      drawAxes: [bandsHook(prepared, colours, f.series.map((s) => s.style))],
       draw: [
         // A frame round the plotting area, as on a printed graph.
         (u: uPlot) => {
