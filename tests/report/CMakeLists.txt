@@ -30,3 +30,13 @@ set_tests_properties(report.browser.detects_broken_figure PROPERTIES FIXTURES_RE
   LABELS "e2e;browser" TIMEOUT 120 ENVIRONMENT IMULAB_WEB_NODE_MODULES=${IMULAB_WEB_NODE_MODULES}
   PASS_REGULAR_EXPRESSION "^FAIL figure broken-log-axis: [^\n]*logarithmic axis\n$"
   )
+# And the network check must be able to fail: the sample with its
+# Content-Security-Policy removed and an image from a (closed) local port
+# added by hand — something render_html itself cannot produce.
+add_test(NAME report.browser.detects_network_request
+  COMMAND sh -c "sed -e 's|<meta http-equiv=\"Content-Security-Policy\"[^>]*>||' -e 's|<main>|<main><img src=\"http://127.0.0.1:9/external.png\">|' \"$0\" > \"$1\" && exec \"$2\" \"$3\" \"$1\" \"$1.png\""
+          ${sample_dir}/report.html ${sample_dir}/report-with-request.html ${IMULAB_NODE}
+          ${CMAKE_CURRENT_SOURCE_DIR}/check_report.mjs)
+set_tests_properties(report.browser.detects_network_request PROPERTIES FIXTURES_REQUIRED report_sample
+  LABELS "e2e;browser" TIMEOUT 120 ENVIRONMENT IMULAB_WEB_NODE_MODULES=${IMULAB_WEB_NODE_MODULES}
+  PASS_REGULAR_EXPRESSION "FAIL network request: http://127.0.0.1:9/external.png")
