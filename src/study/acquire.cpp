@@ -1,0 +1,141 @@
+#include "study/acquire.hpp"
+
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "devices/probe/probe.hpp"
+#include "devices/stick/sensor_stick.hpp"
+#include "record/reader.hpp"
+#include "record/writer.hpp"
+#include "replay/chip_description.hpp"
+#include "replay/replay.hpp"
+#include "runtime/acquisition.hpp"
+
+namespace imulab::study {
+namespace {
+
+using nlohmann::json;
+
+devices::hmc5883l::OutputRate mag_rate(double hz) {
+  using R = devices::hmc5883l::OutputRate;
+  for (R r : {R::k0_75Hz, R::k1_5Hz, R::k3Hz, R::k7_5Hz, R::k15Hz, R::k30Hz, R::k75Hz})
+    if (std::abs(devices::hmc5883l::output_rate_hz(r) - hz) < 1e-9) return r;
+  return R::k3Hz;
+}
+
+json spec_json(const AcquireSpec& s) {
+  return {{"thesis_loop", s.thesis_loop}, {"gyro_rate_divider", s.gyro_rate_divider}, {"mag_rate_hz", s.mag_rate_hz}};
+}
+
+}  // namespace
+
+Status acquire_emulated(const std::string& path, const std::string& experiment, const Plan& plan,
+                        const sim::StickConfig& config, const AcquireSpec& spec, const ProgressFn& progress) {
+  VirtualClock clock;
+  sim::EmulatedStick emu(config, clock);
+  emu.physics().set_motion(plan.motion());
+  const devices::ProbeReport probe = devices::probe_sensor_stick(emu.bus());
+  devices::StickConfig drivers;
+  drivers.gyro.sample_rate_divider = spec.gyro_rate_divider;
+  drivers.hmc5883l.rate = mag_rate(spec.mag_rate_hz);
+  std::vector<std::string> notes;
+  IMULAB_TRY_ASSIGN(auto stick, devices::SensorStick::open(emu.bus(), clock, probe, drivers, notes));
+
+  const runtime::AcquisitionConfig ac = spec.thesis_loop ? runtime::AcquisitionConfig::thesis() : runtime::AcquisitionConfig{};
+  record::Header h = record::header_for_now();
+  h.software_version = "imulab 0.1.0";
+  h.emulated = true;
+  h.emulator_seed = config.seed;
+  h.scenario_toml = sim::to_toml(config);
+  h.extra.emplace_back(replay::kScheduleKey, replay::schedule_name(ac.schedule));
+  h.extra.emplace_back(kExperimentKey, experiment);
+  h.extra.emplace_back(kPlanKey, to_json(plan).dump());
+  h.extra.emplace_back(kSpecKey, spec_json(spec).dump());
+  h.chips = replay::describe_chips(emu.bus(), probe, *stick);
+
+  std::error_code ec;
+  std::filesystem::remove(path, ec);  // a cut file of an interrupted run is redone from the start
+  record::WriterOptions wo;
+  // Larger blocks than the recorder's: virtual time outruns the disk, and
+  // each complete block is still made durable (fdatasync) as it is written.
+  wo.max_samples_per_block = 4096;
+  wo.max_block_span = Nanos(20'000'000'000);
+  IMULAB_TRY_ASSIGN(auto writer, record::RecordingWriter::create(path, h, wo));
+
+  runtime::SampleRing ring(1 << 12);
+  runtime::Acquisition acq({stick->accel(), stick->gyro(), stick->hmc5883l(), stick->qmc5883l()}, clock, ring, ac);
+  IMULAB_TRY(acq.initialise());
+  const auto drain = [&]() -> Status {
+    devices::SensorSample s;
+    while (ring.try_pop(s))
+      if (s.sample.t >= plan.record_from) IMULAB_TRY(writer->append(s));
+    return {};
+  };
+  const Nanos start = clock.now();
+  const Nanos end = std::max(plan.duration, start);
+  const int64_t cycles = (end - start) / ac.base_period + 1;
+  const int64_t report_every = std::max<int64_t>(1, cycles / 200);
+  for (int64_t k = 1; k <= cycles; ++k) {
+    clock.sleep_until(start + ac.base_period * k);
+    acq.cycle();
+    IMULAB_TRY(drain());
+    if (progress && k % report_every == 0) progress(static_cast<double>(k) / static_cast<double>(cycles));
+  }
+  acq.finalise();
+  IMULAB_TRY(drain());
+  for (auto sensor : devices::kAllSensors) {
+    const auto& c = acq.counters()[sensor];
+    if (acq.present(sensor) && c.dropped > 0)
+      return make_error(ErrorKind::Io, fmt::format("{}: {} samples dropped by a full ring", devices::sensor_name(sensor),
+                                                   c.dropped))
+          .with_device(path);
+  }
+  IMULAB_TRY(writer->close());
+  if (progress) progress(1.0);
+  return {};
+}
+
+Result<Loaded> load_recording(const std::string& path) {
+  IMULAB_TRY_ASSIGN(auto reader, record::RecordingReader::open(path));
+  Loaded out;
+  out.path = path;
+  out.header = reader.header();
+  out.complete = reader.recovery().complete();
+  const auto extra = [&](const char* key) -> const std::string* {
+    for (const auto& [k, v] : out.header.extra)
+      if (k == key) return &v;
+    return nullptr;
+  };
+  const std::string* name = extra(kExperimentKey);
+  const std::string* plan = extra(kPlanKey);
+  if (name == nullptr || plan == nullptr)
+    return make_error(ErrorKind::InvalidArgument, "not a study recording (no study_plan in its header)").with_device(path);
+  out.experiment = *name;
+  try {
+    IMULAB_TRY_ASSIGN(out.plan, plan_from_json(json::parse(*plan)));
+    if (const std::string* spec = extra(kSpecKey)) {
+      const json j = json::parse(*spec);
+      out.spec.thesis_loop = j.at("thesis_loop").get<bool>();
+      out.spec.gyro_rate_divider = j.at("gyro_rate_divider").get<uint8_t>();
+      out.spec.mag_rate_hz = j.at("mag_rate_hz").get<double>();
+    }
+  } catch (const json::exception& e) {
+    return make_error(ErrorKind::InvalidArgument, std::string("study plan: ") + e.what()).with_device(path);
+  }
+  out.emulated = out.header.emulated;
+  if (out.emulated && !out.header.scenario_toml.empty()) {
+    IMULAB_TRY_ASSIGN(out.config, sim::parse_stick_config(out.header.scenario_toml, path + " (emulator scenario)"));
+  }
+  out.samples = reader.samples();
+  return out;
+}
+
+bool recording_complete(const std::string& path, const std::string& experiment) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return false;
+  auto loaded = load_recording(path);
+  return loaded.ok() && loaded->complete && loaded->experiment == experiment;
+}
+
+}  // namespace imulab::study

@@ -1,0 +1,60 @@
+// One experiment's data: the emulated stick follows the plan in virtual
+// time, the runtime's Acquisition reads it (the thesis's 0.1 s loop or the
+// multi-rate one), and every sample goes into a crash-safe recording
+// (src/record) at DIR/recordings/<experiment>.imrec with the plan in its
+// header. The analysis always reads the recording back, so a live run, a
+// resumed one and `--from` analyse the very same samples.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/result.hpp"
+#include "record/recording.hpp"
+#include "sim/stick.hpp"
+#include "study/plan.hpp"
+
+namespace imulab::study {
+
+struct AcquireSpec {
+  bool thesis_loop = true;         // the thesis's 0.1 s loop (SPEC §1), else multi-rate at each chip's rate
+  uint8_t gyro_rate_divider = 7;   // ITG-3200 SMPLRT_DIV: 7 → 125 Hz (thesis), 99 → 10 Hz
+  double mag_rate_hz = 3.0;        // HMC5883L output rate (thesis: 3 Hz)
+};
+
+// "what fraction of this experiment's virtual time is done" (0..1).
+using ProgressFn = std::function<void(double fraction)>;
+
+// Header keys of a study recording.
+inline constexpr const char* kExperimentKey = "study_experiment";
+inline constexpr const char* kPlanKey = "study_plan";
+inline constexpr const char* kSpecKey = "study_acquisition";
+
+// Records `plan` on an emulated stick configured by `config` into `path`
+// (replacing a cut file left by an interrupted run). Errors name the file.
+Status acquire_emulated(const std::string& path, const std::string& experiment, const Plan& plan,
+                        const sim::StickConfig& config, const AcquireSpec& spec, const ProgressFn& progress);
+
+// A study recording read back.
+struct Loaded {
+  std::string path;
+  std::string experiment;
+  record::Header header;
+  std::vector<record::SampleRecord> samples;
+  Plan plan;
+  AcquireSpec spec;
+  bool emulated = false;
+  sim::StickConfig config;  // the emulator's configuration (when emulated)
+  bool complete = false;    // closed cleanly, no damage
+};
+
+// Errors: not a recording, not a study recording (no plan in its header),
+// a damaged plan. A cut recording loads with complete = false.
+Result<Loaded> load_recording(const std::string& path);
+
+// True when `path` is a complete recording of `experiment` (resume skips it).
+bool recording_complete(const std::string& path, const std::string& experiment);
+
+}  // namespace imulab::study
