@@ -1,6 +1,6 @@
 find_package(benchmark REQUIRED)
 add_executable(bench_emulated_stick bench_emulated_stick.cpp)
-target_link_libraries(bench_emulated_stick PRIVATE imulab_sim imulab_stick benchmark::benchmark)
+target_link_libraries(bench_emulated_stick PRIVATE imulab_sim imulab_stick imulab_runtime imulab_processing benchmark::benchmark)
 
 # The loop's wake-up lateness against cyclictest's (rt-tests), one run.
 add_executable(bench_loop_latency bench_loop_latency.cpp)

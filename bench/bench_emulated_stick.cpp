@@ -10,7 +10,9 @@
 #include "devices/adxl345/adxl345.hpp"
 #include "devices/probe/probe.hpp"
 #include "devices/stick/sensor_stick.hpp"
+#include "processing/processor.hpp"
 #include "ratio_reporter.hpp"
+#include "runtime/acquisition.hpp"
 #include "sim/stick.hpp"
 
 using namespace imulab;
@@ -64,6 +66,46 @@ void BM_StickPollThesisPeriod(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_StickPollThesisPeriod);
+
+// One period of the real-time loop as `imulab run --angles` does it: the
+// multi-rate acquisition cycle (each chip read when due, the FIFO drained),
+// every sample pushed into the ring, popped and fed through the Processor
+// (calibration + angles; with a fusion filter when named). Per base period
+// of 2.5 ms: the CPU cost the loop adds to each wake-up.
+void cycle_read_process_enqueue(benchmark::State& state, const char* fusion_filter) {
+  Fixture f;
+  std::vector<std::string> notes;
+  auto stick = devices::SensorStick::open(f.stick.bus(), f.clock, devices::probe_sensor_stick(f.stick.bus()), {}, notes);
+  if (!stick) {
+    state.SkipWithError("stick failed to open");
+    return;
+  }
+  runtime::SampleRing ring(1 << 12);
+  runtime::AcquisitionConfig config;
+  runtime::Acquisition acquisition({(*stick)->accel(), (*stick)->gyro(), (*stick)->hmc5883l(), (*stick)->qmc5883l()},
+                                   f.clock, ring, config);
+  processing::Options options;
+  options.gyro_period_s = 1.0 / (*stick)->gyro()->config().output_rate_hz();
+  options.fusion_filter = fusion_filter;
+  auto processor = processing::Processor::create(options);
+  if (!acquisition.initialise() || !processor) {
+    state.SkipWithError("initialise failed");
+    return;
+  }
+  Nanos t = f.clock.now();
+  uint64_t samples = 0;
+  for (auto _ : state) {
+    t += config.base_period;
+    f.clock.sleep_until(t);
+    acquisition.cycle();
+    for (devices::SensorSample s; ring.try_pop(s); ++samples) benchmark::DoNotOptimize(processor->feed(s));
+  }
+  state.counters["samples_per_cycle"] = benchmark::Counter(static_cast<double>(samples) / state.iterations());
+}
+void BM_LoopCycleReadProcessEnqueue(benchmark::State& state) { cycle_read_process_enqueue(state, ""); }
+BENCHMARK(BM_LoopCycleReadProcessEnqueue);
+void BM_LoopCycleReadProcessEnqueueVqf(benchmark::State& state) { cycle_read_process_enqueue(state, "vqf"); }
+BENCHMARK(BM_LoopCycleReadProcessEnqueueVqf);
 
 }  // namespace
 

@@ -12,6 +12,7 @@
 #include "core/text_file.hpp"
 #include "core/units.hpp"
 #include "estimation/angles.hpp"
+#include "fusion/registry.hpp"
 #include "record/codec.hpp"
 #include "replay/replay.hpp"
 #include "runtime/acquisition.hpp"
@@ -260,6 +261,20 @@ void add_processing_options(CLI::App& cmd, ProcessingOptions& o) {
       ->type_name("FILE")
       ->check(CLI::ExistingFile)
       ->group(group);
+  std::string filters;
+  for (const auto& f : fusion::filter_infos()) filters += "\n  " + f.name + ": " + f.summary;
+  cmd.add_option("--fusion", o.fusion_filter,
+                 "Also fuse the three sensors into an orientation (board -> ENU, shown in --json as \"fused\") "
+                 "with this filter, clocked by the gyroscope:" + filters)
+      ->type_name("FILTER")
+      ->check(CLI::IsMember(fusion::filter_names()))
+      ->group(group);
+  cmd.add_option("--fusion-params", o.fusion_params_path,
+                 "TOML of filter parameters, one table per filter (as imulab eval broad --params)")
+      ->type_name("FILE")
+      ->check(CLI::ExistingFile)
+      ->needs("--fusion")
+      ->group(group);
 }
 
 void add_display_option(CLI::App& cmd, double& seconds, const char* description) {
@@ -320,6 +335,11 @@ Result<processing::Processor> make_processor(const ProcessingOptions& o, double 
   p.declination_deg = declination_deg;
   p.gyro_period_s = gyro_period_s;
   p.calibration = std::move(calibration);
+  p.fusion_filter = o.fusion_filter;
+  if (!o.fusion_params_path.empty()) {
+    IMULAB_TRY_ASSIGN(const fusion::FilterParams params, fusion::load_filter_params(o.fusion_params_path));
+    if (auto it = params.find(o.fusion_filter); it != params.end()) p.fusion_params = it->second;
+  }
   return processing::Processor::create(std::move(p));
 }
 

@@ -64,9 +64,11 @@ struct ProcessingOptions {
   std::optional<double> declination_deg;
   bool gyro_rounding = false;
   std::string calibration_path;  // "" = none
+  std::string fusion_filter;     // "" = no fused orientation
+  std::string fusion_params_path;
 };
 // --method, --tilt-formula, --range, --quantise, --alpha, --declination,
-// --gyro-rounding, --calibration.
+// --gyro-rounding, --calibration, --fusion, --fusion-params.
 void add_processing_options(CLI::App& cmd, ProcessingOptions& options);
 
 // --display S: seconds of sample time between lines, 0 = a line per sample.

@@ -1,5 +1,6 @@
 #include "estimation/angles.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -185,6 +186,24 @@ Result<IronCorrection> thesis_iron_correction(double alpha, double beta, double 
   c.hard_iron = Vec3(alpha, beta, 0.0);
   c.soft_iron = sigma >= 1.0 ? Vec3(1.0 / sigma, 1.0, 1.0).asDiagonal() : Vec3(1.0, sigma, 1.0).asDiagonal();
   return c;
+}
+
+EulerDeg euler_from_attitude_deg(const Quat& board_to_enu) {
+  const Eigen::Matrix3d r = board_to_enu.normalized().toRotationMatrix();
+  EulerDeg e;
+  e.pitch_deg = units::rad_to_deg(std::asin(std::clamp(r(2, 0), -1.0, 1.0)));
+  const double cos_pitch = std::hypot(r(2, 1), r(2, 2));
+  double yaw_rad = 0.0;
+  if (cos_pitch > 1e-9) {
+    e.roll_deg = units::rad_to_deg(std::atan2(r(2, 1), r(2, 2)));
+    yaw_rad = std::atan2(r(1, 0), r(0, 0));
+  } else {
+    // Gimbal lock: x is vertical; with roll 0 the board's y axis (left) lies
+    // at yaw + 90° in the horizontal plane: R·ŷ = (−sin yaw, cos yaw, 0).
+    yaw_rad = std::atan2(-r(0, 1), r(1, 1));
+  }
+  e.heading_deg = std::fmod(90.0 - units::rad_to_deg(yaw_rad) + 720.0, 360.0);
+  return e;
 }
 
 }  // namespace imulab::estimation

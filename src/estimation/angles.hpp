@@ -118,6 +118,21 @@ struct RollPitch {
 };
 Result<RollPitch> roll_pitch_deg(const Vec3& accel, const RollPitchParams& params = {}, double held_roll_deg = 0.0);
 
+// The same three angles from an orientation (a fusion filter's board → ENU
+// quaternion), the inverse of sim::attitude_from_euler_deg: with R the
+// rotation matrix of Rz(90° − heading)·Ry(−pitch)·Rx(roll), its bottom row
+// is (sin pitch, cos pitch · sin roll, cos pitch · cos roll) and its first
+// column (cos pitch · cos yaw, cos pitch · sin yaw, ·). Heading is of board
+// x clockwise from the frame's north (magnetic for a filter's frame: add the
+// declination), in [0, 360). At pitch ±90° roll and heading share one axis:
+// roll is then 0 and the heading carries the turn.
+struct EulerDeg {
+  double roll_deg = 0.0;
+  double pitch_deg = 0.0;
+  double heading_deg = 0.0;
+};
+EulerDeg euler_from_attitude_deg(const Quat& board_to_enu);
+
 // ------------------------------------------------------------- heading -----
 
 // Level heading (rutinaMagne): atan2(B_y, B_x) + declination_deg, i.e. the

@@ -14,6 +14,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/vec.hpp"
 
@@ -28,6 +29,10 @@ enum FusionFlag : uint32_t {
   kMagUnavailable = 1u << 4,     // 6D update: no magnetometer sample
   kInvalidGyro = 1u << 5,        // gyro sample not finite: nothing integrated, the estimate held
 };
+
+// The set bits by name, lowest first: "initialising", "at rest",
+// "rejecting accel", "rejecting mag", "mag unavailable", "invalid gyro".
+std::vector<std::string> flag_names(uint32_t flags);
 
 struct ImuSample {
   Vec3 gyr_rad_s = Vec3::Zero();

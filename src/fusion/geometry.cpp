@@ -1,5 +1,7 @@
 #include "fusion/geometry.hpp"
 
+#include <utility>
+
 #include <cmath>
 
 namespace imulab::fusion {
@@ -58,6 +60,18 @@ Quat orientation_from_vectors(const ImuSample& sample, const SampleUse& use) {
 double heading_residual_rad(const Quat& q, const Vec3& mag) {
   const Vec3 m_e = q * mag;
   return std::atan2(m_e.x(), m_e.y());
+}
+
+std::vector<std::string> flag_names(uint32_t flags) {
+  static constexpr std::pair<uint32_t, const char*> kNames[] = {
+      {kInitialising, "initialising"},       {kAtRest, "at rest"},
+      {kRejectingAccel, "rejecting accel"},  {kRejectingMag, "rejecting mag"},
+      {kMagUnavailable, "mag unavailable"},  {kInvalidGyro, "invalid gyro"},
+  };
+  std::vector<std::string> names;
+  for (const auto& [bit, name] : kNames)
+    if ((flags & bit) != 0) names.emplace_back(name);
+  return names;
 }
 
 }  // namespace imulab::fusion

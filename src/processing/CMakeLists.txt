@@ -3,5 +3,5 @@
 # text/JSON form of its output (README.md here).
 add_library(imulab_processing STATIC processor.cpp output.cpp)
 target_link_libraries(imulab_processing
-  PUBLIC imulab_core imulab_estimation imulab_calib nlohmann_json::nlohmann_json
+  PUBLIC imulab_core imulab_estimation imulab_calib imulab_fusion nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt)

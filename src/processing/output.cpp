@@ -84,6 +84,13 @@ nlohmann::json angles_json(const Estimate& e, Method method) {
                         {"gyro_state", to_string(e.gyro_state)}};
 }
 
+nlohmann::json fused_json(const fusion::Estimate& f) {
+  const Quat& q = f.earth_from_sensor;
+  return nlohmann::json{{"q_wxyz", {q.w(), q.x(), q.y(), q.z()}},
+                        {"gyro_bias_rad_s", opt(std::optional<Vec3>(f.gyro_bias_rad_s))},
+                        {"flags", fusion::flag_names(f.flags)}};
+}
+
 nlohmann::json estimate_json(const Estimate& e, Method method) {
   nlohmann::json j = angles_json(e, method);
   j["t_s"] = to_seconds(e.t);
@@ -92,6 +99,14 @@ nlohmann::json estimate_json(const Estimate& e, Method method) {
   j["mag_uT"] = opt(e.mag_uT);
   j["gyro_rad_s"] = opt(e.gyro_rad_s);
   j["temperature_c"] = opt(e.gyro_temperature_c);
+  if (e.fused) {
+    j["fused"] = fused_json(*e.fused);
+    if (e.fused_euler_deg) {
+      j["fused"]["roll_deg"] = e.fused_euler_deg->roll_deg;
+      j["fused"]["pitch_deg"] = e.fused_euler_deg->pitch_deg;
+      j["fused"]["heading_deg"] = e.fused_euler_deg->heading_deg;
+    }
+  }
   return j;
 }
 

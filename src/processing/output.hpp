@@ -32,8 +32,12 @@ std::string angles_text_line(double t_s, const Estimate& e);
 // an absent value is null.
 nlohmann::json angles_json(const Estimate& e, Method method);
 // angles_json plus "t_s", "sensor" (of the last sample), the calibrated
-// values "accel_mps2", "mag_uT", "gyro_rad_s" ([x, y, z]) and "temperature_c".
+// values "accel_mps2", "mag_uT", "gyro_rad_s" ([x, y, z]), "temperature_c"
+// and, with a fusion filter, "fused" (fused_json and the Estimate's
+// "roll_deg", "pitch_deg", "heading_deg" of it).
 nlohmann::json estimate_json(const Estimate& e, Method method);
+// {"q_wxyz": board -> ENU, scalar first, "gyro_bias_rad_s", "flags": [names]}.
+nlohmann::json fused_json(const fusion::Estimate& fused);
 
 // When to show a line: at the first sample, then whenever a sample's time
 // has reached the previous line's time + `every` (sample time, not wall

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "core/units.hpp"
+#include "fusion/registry.hpp"
 
 namespace imulab::processing {
 namespace {
@@ -54,16 +55,46 @@ Result<Processor> Processor::create(Options o) {
   IMULAB_TRY_ASSIGN(auto first, estimation::FirstSamplesBias::create());
   IMULAB_TRY_ASSIGN(auto rest, estimation::GyroBiasEstimator::create(rest_bias_params(o.gyro_period_s)));
   IMULAB_TRY_ASSIGN(auto integrator, estimation::GyroIntegrator::create({o.gyro_period_s, o.gyro_rounding}));
-  return Processor(std::move(o), std::move(filter), std::move(first), std::move(rest), std::move(integrator));
+  std::unique_ptr<fusion::OrientationFilter> fusion;
+  if (!o.fusion_filter.empty()) {
+    auto made = fusion::make_filter(o.fusion_filter, o.gyro_period_s, o.fusion_params);
+    if (!made) return Error(made.error()).with_device("processing");
+    fusion = std::move(*made);
+  } else if (!o.fusion_params.empty()) {
+    return invalid("fusion parameters given without a fusion filter");
+  }
+  return Processor(std::move(o), std::move(filter), std::move(first), std::move(rest), std::move(integrator),
+                   std::move(fusion));
 }
 
 Processor::Processor(Options o, estimation::LowPassFilter f, estimation::FirstSamplesBias first,
-                     estimation::GyroBiasEstimator rest, estimation::GyroIntegrator integrator)
+                     estimation::GyroBiasEstimator rest, estimation::GyroIntegrator integrator,
+                     std::unique_ptr<fusion::OrientationFilter> fusion)
     : options_(std::move(o)),
       filter_(std::move(f)),
       first_bias_(std::move(first)),
       rest_bias_(std::move(rest)),
-      integrator_(std::move(integrator)) {}
+      integrator_(std::move(integrator)),
+      fusion_(std::move(fusion)) {}
+
+// A copy carries the filter's state too (OrientationFilter::clone), so a
+// copied processor goes on exactly as the original would.
+Processor::Processor(const Processor& o)
+    : options_(o.options_),
+      filter_(o.filter_),
+      first_bias_(o.first_bias_),
+      rest_bias_(o.rest_bias_),
+      integrator_(o.integrator_),
+      fusion_(o.fusion_ ? o.fusion_->clone() : nullptr),
+      heading_start_deg_(o.heading_start_deg_),
+      held_roll_deg_(o.held_roll_deg_),
+      estimate_(o.estimate_),
+      counts_(o.counts_) {}
+
+Processor& Processor::operator=(const Processor& o) {
+  if (this != &o) *this = Processor(o);
+  return *this;
+}
 
 Status Processor::feed(const devices::SensorSample& s) {
   const size_t i = devices::sensor_index(s.sensor);
@@ -136,6 +167,7 @@ Status Processor::gyro(const devices::SensorSample& s) {
   const Vec3 rate_rad_s = cal ? cal->apply(s.sample.value, temperature_c) : s.sample.value;
   if (!rate_rad_s.allFinite()) return invalid("angular rate has a non-finite component (NaN or inf)");
   estimate_.gyro_rad_s = rate_rad_s;
+  fuse(rate_rad_s);
   const Vec3 rate_dps = rate_rad_s * units::kDegPerRad;
   Vec3 bias_dps = Vec3::Zero();
   if (options_.method == Method::Thesis) {
@@ -160,6 +192,26 @@ Status Processor::gyro(const devices::SensorSample& s) {
   IMULAB_TRY_ASSIGN(estimate_.gyro_angle_deg, integrator_.update(rate_dps, bias_dps));
   estimate_.gyro_state = GyroState::Integrating;
   return {};
+}
+
+// The filter is clocked by the gyroscope (its integration step is the
+// gyroscope's period) and estimates its own bias, so it gets the calibrated
+// rate without the thesis's or the rest detector's bias removed. The
+// accelerometer and magnetometer are held from their latest good samples:
+// every filter's gains are per update at its sample period, so a field given
+// only at 3 Hz to a 125 Hz filter would stretch the heading's time constant
+// by 125/3 (measured: VQF still initialising its heading after 20 s).
+void Processor::fuse(const Vec3& rate_rad_s) {
+  if (!fusion_ || !estimate_.accel_mps2) return;
+  fusion::ImuSample in;
+  in.gyr_rad_s = rate_rad_s;
+  in.acc_mps2 = *estimate_.accel_mps2;
+  in.mag_uT = estimate_.mag_uT;
+  estimate_.fused = fusion_->update(in);
+  estimation::EulerDeg e = estimation::euler_from_attitude_deg(estimate_.fused->earth_from_sensor);
+  // Finite by construction (a unit quaternion, a finite declination): wrap_deg cannot fail here.
+  if (auto wrapped = estimation::wrap_deg(e.heading_deg + options_.declination_deg, options_.range)) e.heading_deg = *wrapped;
+  estimate_.fused_euler_deg = e;
 }
 
 }  // namespace imulab::processing

@@ -2,7 +2,8 @@
 // feeds a recording back through the same processing as live data"):
 // calibration (each section of a CalibrationFile, when present), then
 // estimation (the thesis's angles, SPEC §1, or the product's, SPEC §4.6,
-// §4.7), fed one devices::SensorSample at a time, any sensor, any rate.
+// §4.7) and, when chosen, a fusion filter's orientation (src/fusion), fed one
+// devices::SensorSample at a time, any sensor, any rate.
 //
 // Deterministic: the estimate depends only on the Options and on the
 // samples fed (values, flags, temperatures, timestamps), never on a clock or
@@ -16,6 +17,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -27,6 +29,8 @@
 #include "estimation/angles.hpp"
 #include "estimation/gyro.hpp"
 #include "estimation/low_pass.hpp"
+#include "fusion/filter.hpp"
+#include "fusion/params.hpp"
 
 namespace imulab::processing {
 
@@ -57,6 +61,10 @@ struct Options {
   double gyro_period_s = 0.1;
   // Applied to every sample before estimation; absent sections do nothing.
   calib::CalibrationFile calibration;
+  // A fusion filter by name (fusion/registry.hpp: "vqf", "madgwick", ...)
+  // over its defaults and these parameters; empty: no fused orientation.
+  std::string fusion_filter;
+  fusion::ParamMap fusion_params;
 };
 
 enum class GyroState {
@@ -86,6 +94,15 @@ struct Estimate {
   std::optional<double> rotated_deg;  // heading now − the first heading, ±180
   std::optional<Vec3> gyro_angle_deg; // integrated per axis since the bias was known
   GyroState gyro_state = GyroState::NoData;
+  // The fusion filter's output (board -> ENU, its gyro bias, its flags),
+  // updated at every good gyroscope sample once an accelerometer sample is
+  // known: the filter runs at the gyroscope's period with the latest
+  // calibrated accelerometer and magnetometer samples held (a 6D update
+  // while there is no good magnetometer sample). Absent without a filter.
+  std::optional<fusion::Estimate> fused;
+  // Its roll, pitch (aerospace, as the product's tilt) and heading (the
+  // declination added, in the Options' range), degrees.
+  std::optional<estimation::EulerDeg> fused_euler_deg;
 };
 
 // Samples fed per sensor, and how many of them failed.
@@ -98,8 +115,12 @@ class Processor {
  public:
   // Errors (InvalidArgument): alpha outside (0, 1], a negative or
   // non-finite quantisation step, a non-positive gyro period, a non-finite
-  // declination.
+  // declination, an unknown fusion filter or parameter (fusion::make_filter).
   static Result<Processor> create(Options options);
+  Processor(const Processor& other);
+  Processor& operator=(const Processor& other);
+  Processor(Processor&&) = default;
+  Processor& operator=(Processor&&) = default;
 
   // One sample of any sensor. An Error (naming the sensor and the sample's
   // time) leaves that sensor's fields absent until its next good sample.
@@ -111,16 +132,19 @@ class Processor {
 
  private:
   Processor(Options o, estimation::LowPassFilter f, estimation::FirstSamplesBias first,
-            estimation::GyroBiasEstimator rest, estimation::GyroIntegrator integrator);
+            estimation::GyroBiasEstimator rest, estimation::GyroIntegrator integrator,
+            std::unique_ptr<fusion::OrientationFilter> fusion);
   Status accel(const devices::SensorSample& s);
   Status mag(const devices::SensorSample& s);
   Status gyro(const devices::SensorSample& s);
+  void fuse(const Vec3& rate_rad_s);
 
   Options options_;
   estimation::LowPassFilter filter_;  // in g, as the thesis filtered
   estimation::FirstSamplesBias first_bias_;
   estimation::GyroBiasEstimator rest_bias_;
   estimation::GyroIntegrator integrator_;
+  std::unique_ptr<fusion::OrientationFilter> fusion_;  // null: none chosen
   std::optional<double> heading_start_deg_;
   double held_roll_deg_ = 0.0;
   Estimate estimate_;

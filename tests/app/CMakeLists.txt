@@ -2,5 +2,5 @@ add_library(imulab_test_run STATIC run_command.cpp)
 target_compile_definitions(imulab_test_run PRIVATE IMULAB_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_include_directories(imulab_test_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
-imulab_add_test(test_cli SOURCES test_cli.cpp LIBS imulab_test_run nlohmann_json::nlohmann_json LABELS e2e)
+imulab_add_test(test_cli SOURCES test_cli.cpp LIBS imulab_test_run imulab_core nlohmann_json::nlohmann_json LABELS e2e)
 add_dependencies(test_cli imulab)

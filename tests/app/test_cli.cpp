@@ -7,12 +7,15 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "core/vec.hpp"
 #include "run_command.hpp"
 
 using imulab::testing::imulab_binary;
 using imulab::testing::run_command;
 using imulab::testing::split_lines;
 using nlohmann::json;
+using imulab::Quat;
+using imulab::Vec3;
 
 namespace {
 
@@ -423,14 +426,20 @@ TEST(Replay, PrintsExactlyWhatTheLiveRunComputedForEachMethodWithAndWithoutCalib
     bool calibrated;
     bool thesis_loop;
     double turn_start_s, duration_s;
+    std::string fusion = "";
   } cases[] = {
       {"product", false, false, 15, 20}, {"product", true, false, 15, 20}, {"thesis", false, false, 15, 20},
       {"thesis", true, false, 15, 20},   {"thesis", true, true, 21, 26},  // 200 × 0.1 s of bias first
+      {"product", true, false, 15, 20, "vqf"},
   };
   const std::string dir = fresh_dir("imulab_replay_exact");
   for (const auto& c : cases) {
-    const std::string name = c.method + (c.calibrated ? "_cal" : "") + (c.thesis_loop ? "_loop" : "");
+    const std::string name =
+        c.method + (c.calibrated ? "_cal" : "") + (c.thesis_loop ? "_loop" : "") + (c.fusion.empty() ? "" : "_" + c.fusion);
     std::vector<std::string> processing{"--method", c.method, "--display", "0"};
+    std::vector<std::string> fusion;
+    if (!c.fusion.empty()) fusion = {"--fusion", c.fusion};
+    processing = with(processing, fusion);
     if (c.calibrated) processing = with(processing, {"--calibration", mag_calibration_file()});
     std::vector<std::string> rec{imulab_binary(), "record", "--bus", "sim", "-o", dir + "/" + name + ".imu",
                                  "--angles-out", dir + "/" + name + ".jsonl", "--duration",
@@ -439,8 +448,9 @@ TEST(Replay, PrintsExactlyWhatTheLiveRunComputedForEachMethodWithAndWithoutCalib
     auto r = run_command(with(rec, processing));
     ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
     // Replay takes the calibration from the recording's header by default.
-    auto p = run_command(with({imulab_binary(), "replay", dir + "/" + name + ".imu", "--json"},
-                              {"--method", c.method, "--display", "0"}));
+    auto p = run_command(with(with({imulab_binary(), "replay", dir + "/" + name + ".imu", "--json"},
+                                   {"--method", c.method, "--display", "0"}),
+                              fusion));
     ASSERT_EQ(p.exit_code, 0) << name << ": " << p.err;
     const std::string live = read_file(dir + "/" + name + ".jsonl");
     EXPECT_TRUE(p.out == live) << name << ": replay differs from the live run";
@@ -465,6 +475,26 @@ TEST(Replay, PrintsExactlyWhatTheLiveRunComputedForEachMethodWithAndWithoutCalib
     EXPECT_NEAR(std::remainder(last["rotated_deg"].get<double>() + turned, 360.0), 0.0,
                 c.calibrated ? 2.0 : 45.0)  // uncorrected hard iron bends the heading by tens of degrees
         << name;
+    if (!c.fusion.empty()) {
+      // The fused orientation turned with the board: the heading of board x (counter-clockwise
+      // from east, q·x̂ in ENU) changed by the 200° turned, between the turn's start and the end.
+      const auto yaw_deg = [](const json& j) {
+        const auto& q = j["fused"]["q_wxyz"];
+        const Quat r(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+        const Vec3 x = r * Vec3::UnitX();
+        return std::atan2(x.y(), x.x()) * 180.0 / M_PI;
+      };
+      const json* at_start = nullptr;
+      std::vector<json> parsed;
+      for (const auto& l : lines) parsed.push_back(json::parse(l));
+      for (const auto& j : parsed)
+        if (j.contains("fused") && j["t_s"].get<double>() >= c.turn_start_s) {
+          at_start = &j;
+          break;
+        }
+      ASSERT_TRUE(at_start != nullptr && last.contains("fused")) << name;
+      EXPECT_NEAR(std::remainder(yaw_deg(last) - yaw_deg(*at_start) - turned, 360.0), 0.0, 3.0) << name;
+    }
     // Calibrated: the soft iron scales the field to the WMM's 45.26 µT at Teruel (2026.0).
     for (size_t i = lines.size() - 200; i < lines.size(); ++i) {
       const json j = json::parse(lines[i]);

@@ -4,6 +4,7 @@
 // biases injected into synthetic samples.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -337,6 +338,117 @@ TEST(ProcessorErrors, BadOptionsAreRefusedWithTheirReason) {
   o = Options{};
   o.declination_deg = NAN;
   EXPECT_FALSE(Processor::create(o).ok());
+  o = Options{};
+  o.fusion_filter = "kalman";
+  p = Processor::create(o);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.error().message.find("vqf"), std::string::npos) << p.error().message;  // names the known filters
+  o = Options{};
+  o.fusion_params = {{"beta_rad_s", 0.1}};
+  EXPECT_FALSE(Processor::create(o).ok());  // parameters without a filter
+  o.fusion_filter = "madgwick";
+  o.fusion_params = {{"beta_rad_s", -1.0}};
+  EXPECT_FALSE(Processor::create(o).ok());  // out of range
+}
+
+// ------------------------------------------------------- fusion -----
+
+// The rotation d = q_est ⊗ q_truth* split into its tilt (angle between d·up and up) and
+// its turn about up (counter-clockwise), degrees.
+struct Residual {
+  double tilt_deg, turn_deg;
+};
+Residual residual(const Quat& q_est, const Quat& q_truth) {
+  const Quat d = q_est * q_truth.conjugate();
+  const Vec3 up = d * Vec3::UnitZ();
+  const Vec3 east = d * Vec3::UnitX();
+  return {rad_to_deg(std::acos(std::clamp(up.z(), -1.0, 1.0))), rad_to_deg(std::atan2(east.y(), east.x()))};
+}
+
+TEST(ProcessorFusion, EveryFilterFindsTheEmulatedAttitudeFromTheMultiRateLoop) {
+  // Still at roll 20°, pitch −35°, heading 123° (ideal sensors), 20 s. The filters' north
+  // is magnetic north: a board pointing true north at declination D east reads −D, so
+  // q_est = Rz(+D) ⊗ q_truth and the residual's turn about up is +D.
+  const Emulated e = acquire(ideal(20.0, -35.0, 123.0), nullptr, 20.0);
+  const Quat truth = sim::attitude_from_euler_deg(20.0, -35.0, 123.0);
+  for (const std::string filter : {"complementary", "madgwick", "mahony", "ekf", "vqf"}) {
+    Options o;
+    o.gyro_period_s = e.gyro_period_s;
+    o.declination_deg = e.declination_deg;
+    o.fusion_filter = filter;
+    Processor p = make(o);
+    for (const auto& s : e.samples) feed_ok(p, s);
+    ASSERT_TRUE(p.estimate().fused) << filter;
+    const Residual r = residual(p.estimate().fused->earth_from_sensor, truth);
+    EXPECT_LT(r.tilt_deg, 0.5) << filter;
+    // Ideal sensors: what is left is quantisation (measured: 0.06° of turn for every filter).
+    EXPECT_NEAR(r.turn_deg, e.declination_deg, 0.3) << filter << ": declination " << e.declination_deg;
+    EXPECT_EQ(p.estimate().fused->flags & fusion::kInitialising, 0u) << filter;
+    // Its Euler angles, with the declination added, are the emulated attitude's.
+    ASSERT_TRUE(p.estimate().fused_euler_deg) << filter;
+    EXPECT_NEAR(p.estimate().fused_euler_deg->roll_deg, 20.0, 0.5) << filter;
+    EXPECT_NEAR(p.estimate().fused_euler_deg->pitch_deg, -35.0, 0.5) << filter;
+    EXPECT_NEAR(angle_error(p.estimate().fused_euler_deg->heading_deg, 123.0), 0.0, 0.3) << filter;
+  }
+}
+
+TEST(ProcessorFusion, EulerAnglesOfAnAttitudeAreTheOnesItWasMadeFrom) {
+  for (double roll : {-170.0, -90.0, -20.0, 0.0, 35.0, 179.0})
+    for (double pitch : {-89.0, -45.0, 0.0, 10.0, 89.0})
+      for (double heading : {0.0, 45.0, 123.0, 270.0, 359.0}) {
+        const auto e = estimation::euler_from_attitude_deg(sim::attitude_from_euler_deg(roll, pitch, heading));
+        EXPECT_NEAR(e.roll_deg, roll, 1e-9) << roll << " " << pitch << " " << heading;
+        EXPECT_NEAR(e.pitch_deg, pitch, 1e-9);
+        EXPECT_NEAR(angle_error(e.heading_deg, heading), 0.0, 1e-9);
+        EXPECT_GE(e.heading_deg, 0.0);
+        EXPECT_LT(e.heading_deg, 360.0);
+      }
+  // Nose straight up: roll and heading share the vertical axis; roll is 0, the heading
+  // is where the board's y axis says (the board's top faces the heading's direction).
+  const auto up = estimation::euler_from_attitude_deg(sim::attitude_from_euler_deg(0.0, 90.0, 60.0));
+  EXPECT_NEAR(up.pitch_deg, 90.0, 1e-6);
+  EXPECT_NEAR(up.roll_deg, 0.0, 1e-9);
+  EXPECT_NEAR(up.heading_deg, 60.0, 1e-6);
+}
+
+TEST(ProcessorFusion, NoOrientationWithoutAFilterOrBeforeTheFirstAccelerometerSample) {
+  Processor none = make(Options{});
+  feed_ok(none, sample(SensorId::Accel, 0.0, Vec3(0, 0, g)));
+  feed_ok(none, gyro_dps(0.01, Vec3::Zero()));
+  EXPECT_FALSE(none.estimate().fused);
+  Options o;
+  o.fusion_filter = "vqf";
+  Processor p = make(o);
+  feed_ok(p, gyro_dps(0.0, Vec3::Zero()));
+  EXPECT_FALSE(p.estimate().fused);  // nothing to level with yet
+  feed_ok(p, sample(SensorId::Accel, 0.005, Vec3(0, 0, g)));
+  feed_ok(p, gyro_dps(0.008, Vec3::Zero()));
+  ASSERT_TRUE(p.estimate().fused);
+  EXPECT_NE(p.estimate().fused->flags & fusion::kMagUnavailable, 0u);  // no field yet: a 6D update
+}
+
+TEST(ProcessorFusion, ACopyGoesOnExactlyAsTheOriginalFilterStateIncluded) {
+  const Quat start = sim::attitude_from_euler_deg(0.0, 0.0, 30.0);
+  const Quat end = start * Quat(Eigen::AngleAxisd(deg_to_rad(90.0), Vec3::UnitZ()));
+  auto motion = std::make_shared<sim::ScriptedMotion>(std::vector<sim::ScriptedMotion::Keyframe>{
+      {from_seconds(2.0), start}, {from_seconds(4.0), end}});
+  const Emulated e = acquire(ideal(0.0, 0.0, 30.0), motion, 6.0);
+  Options o;
+  o.gyro_period_s = e.gyro_period_s;
+  o.fusion_filter = "vqf";
+  Processor a = make(o);
+  const size_t half = e.samples.size() / 2;
+  for (size_t i = 0; i < half; ++i) feed_ok(a, e.samples[i]);
+  Processor b = a;
+  for (size_t i = half; i < e.samples.size(); ++i) {
+    feed_ok(a, e.samples[i]);
+    feed_ok(b, e.samples[i]);
+  }
+  ASSERT_TRUE(a.estimate().fused && b.estimate().fused);
+  EXPECT_EQ(a.estimate().fused->earth_from_sensor.coeffs(), b.estimate().fused->earth_from_sensor.coeffs());
+  // The copy's filter is its own: feeding only the original moves only the original.
+  feed_ok(a, gyro_dps(6.1, Vec3(0, 0, 50)));
+  EXPECT_NE(a.estimate().fused->earth_from_sensor.coeffs(), b.estimate().fused->earth_from_sensor.coeffs());
 }
 
 TEST(ProcessorOptions, RestWindowsAreTwoSecondsAtAnyGyroRate) {

@@ -1,5 +1,418 @@
-// The live view of `imulab serve`. Placeholder until the page lands.
+// The live view of `imulab serve` (issue 7): the board in 3D turned by the
+// fused orientation, the thesis's per-sensor angles beside it, strip charts,
+// the magnetometer's calibration picture and the loop's health, fed by the
+// WebSocket stream of src/serve/PROTOCOL.md (version 1).
 import * as THREE from "three";
 import uPlot from "uplot";
 
-(window as unknown as { imulabServe: object }).imulabServe = { THREE, uPlot };
+// ---- the messages (src/serve/PROTOCOL.md) --------------------------------
+type V3 = [number, number, number];
+interface Hello {
+  type: "hello"; version: number; source: string; description: string; method: string;
+  filter: string | null; calibrated: boolean; frame_period_s: number; sensors: string[];
+  replay: { duration_s: number } | null;
+}
+interface Angles {
+  method: string; tilt_x_deg: number | null; tilt_y_deg: number | null; heading_deg: number | null;
+  rotated_deg: number | null; gyro_angle_deg: V3 | null; gyro_state: string;
+}
+interface Fused { filter: string; q: [number, number, number, number]; gyro_bias_rad_s: V3; flags: number }
+interface Frame {
+  type: "frame"; version: number; seq: number; t_s: number | null;
+  accel: [number, number, number, number][]; gyro: [number, number, number, number][];
+  mag: [number, number, number, number, number, number, number][];
+  angles: Angles | null; fused: Fused | null;
+}
+interface Counters { samples: number; bus_errors: number; saturated: number; overflows: number; config_mismatches: number }
+interface SensorHealth { samples: number; gaps: number; saturated: number; processing_errors: number; device: Counters }
+interface Health {
+  type: "health"; version: number; sensors: Record<string, SensorHealth>;
+  loop: { period_us: number; cycles: number; overruns: number; skipped_periods: number; max_lateness_us: number;
+          lateness_bin_us: number; lateness_bins: number[] } | null;
+  server: { clients: number; frames_dropped: number };
+}
+interface ReplayState { type: "replay"; version: number; playing: boolean; speed: number; position_s: number; duration_s: number; at_end: boolean }
+interface ErrorMessage { type: "error"; version: number; message: string }
+interface Pong { type: "pong"; version: number; id: number; server_time_s: number }
+type Message = Hello | Frame | Health | ReplayState | ErrorMessage | Pong;
+const kVersion = 1;
+
+function el<T extends HTMLElement>(id: string): T {
+  const e = document.getElementById(id);
+  if (!e) throw new Error(`#${id} missing from index.html`);
+  return e as T;
+}
+const fmt = (v: number | null | undefined, digits = 1): string => (v === null || v === undefined || !isFinite(v) ? "–" : v.toFixed(digits));
+const deg = 180 / Math.PI;
+
+// ---- the board in 3D -------------------------------------------------------
+// Frames. The stream's quaternion q rotates board → ENU (x east, y north,
+// z up), scalar first. three.js is x right, y up, z towards the viewer; we
+// map ENU into it with the proper rotation M: (e, n, u) → (e, u, −n), so
+// east is right, up is up, north goes into the screen. A vector then maps as
+// v₃ = M·R·v_board. The board's mesh is built with its own axes mapped by
+// the same M (board x → three x, board y → three −z, board z → three y), so
+// the object's rotation is M·R·Mᵀ, whose quaternion is (w, x, z, −y) of q:
+// conjugating by M moves the vector part as M moves any vector.
+function threeQuaternion(q: [number, number, number, number]): THREE.Quaternion {
+  const [w, x, y, z] = q;
+  return new THREE.Quaternion(x, z, -y, w).normalize();  // three.js takes (x, y, z, w)
+}
+const boardAxis = (v: V3): THREE.Vector3 => new THREE.Vector3(v[0], v[2], -v[1]);  // M applied to board axes
+
+function label(text: string, color: string): THREE.Sprite {
+  const c = document.createElement("canvas");
+  c.width = 64; c.height = 64;
+  const g = c.getContext("2d");
+  if (g) { g.fillStyle = color; g.font = "bold 48px sans-serif"; g.textAlign = "center"; g.textBaseline = "middle"; g.fillText(text, 32, 34); }
+  const s = new THREE.Sprite(new THREE.SpriteMaterial({ map: new THREE.CanvasTexture(c), depthTest: false }));
+  s.scale.set(0.35, 0.35, 0.35);
+  return s;
+}
+
+class BoardView {
+  private renderer: THREE.WebGLRenderer;
+  private scene = new THREE.Scene();
+  private camera: THREE.PerspectiveCamera;
+  readonly board = new THREE.Group();
+  private dirty = true;
+
+  constructor(private host: HTMLElement) {
+    // preserveDrawingBuffer: the browser tests read the pixels back.
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(window.devicePixelRatio || 1);
+    host.appendChild(this.renderer.domElement);
+    this.scene.background = new THREE.Color(0xeef1f4);
+    this.camera = new THREE.PerspectiveCamera(40, 1, 0.1, 100);
+    this.camera.position.set(2.6, 2.2, 3.4);  // from the south-east, above
+    this.camera.lookAt(0, 0, 0);
+    this.scene.add(new THREE.AmbientLight(0xffffff, 0.6));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+    sun.position.set(3, 6, 4);
+    this.scene.add(sun);
+    const grid = new THREE.GridHelper(4, 8, 0x9aa4ae, 0xc8ced4);
+    grid.position.y = -0.9;
+    this.scene.add(grid);
+    const north = label("N", "#555");
+    north.position.set(0, -0.85, -2.1);  // ENU north → three −z
+    this.scene.add(north);
+
+    // The SEN-10724 is a 35 × 10 mm red board with the three chips in a row
+    // along x; drawn 3.5 × 1 units, 0.1 thick.
+    const pcb = new THREE.Mesh(new THREE.BoxGeometry(3.5, 0.1, 1.0), new THREE.MeshStandardMaterial({ color: 0xc0262d, roughness: 0.7 }));
+    this.board.add(pcb);
+    const chip = new THREE.MeshStandardMaterial({ color: 0x222222, roughness: 0.5 });
+    for (const x of [-1.1, 0, 1.1]) {
+      const c = new THREE.Mesh(new THREE.BoxGeometry(0.45, 0.08, 0.45), chip);
+      c.position.set(x, 0.09, 0);
+      this.board.add(c);
+    }
+    // The silkscreen's axis arrows, from the board's centre.
+    const axes: [V3, number, string, string][] = [
+      [[1, 0, 0], 0xdd2222, "#dd2222", "x"], [[0, 1, 0], 0x11aa11, "#11aa11", "y"], [[0, 0, 1], 0x2233dd, "#2233dd", "z"]];
+    for (const [v, color, css, name] of axes) {
+      const dir = boardAxis(v);
+      const length = name === "x" ? 2.3 : 1.3;
+      this.board.add(new THREE.ArrowHelper(dir, new THREE.Vector3(0, 0.06, 0), length, color, 0.22, 0.12));
+      const l = label(name, css);
+      l.position.copy(dir.clone().multiplyScalar(length + 0.2)).add(new THREE.Vector3(0, 0.06, 0));
+      this.board.add(l);
+    }
+    this.scene.add(this.board);
+    new ResizeObserver(() => this.resize()).observe(host);
+    this.resize();
+    const loop = () => { if (this.dirty) { this.renderer.render(this.scene, this.camera); this.dirty = false; } requestAnimationFrame(loop); };
+    requestAnimationFrame(loop);
+  }
+
+  private resize(): void {
+    const w = Math.max(this.host.clientWidth, 100), h = Math.max(this.host.clientHeight, 100);
+    this.renderer.setSize(w, h);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+    this.dirty = true;
+  }
+
+  setOrientation(q: [number, number, number, number]): void {
+    this.board.quaternion.copy(threeQuaternion(q));
+    this.dirty = true;
+  }
+
+  get canvas(): HTMLCanvasElement { return this.renderer.domElement; }
+}
+
+// Roll, pitch, heading of the fused orientation in the README's convention
+// (heading of board x from north clockwise, pitch x-up positive, roll
+// right-side-down positive), from the board axes in ENU.
+function eulerFromQuaternion(q: [number, number, number, number]): [number, number, number] {
+  const [w, x, y, z] = q;
+  // Columns of R (board → ENU): board x and y, and the up components of y and z.
+  const xe = 1 - 2 * (y * y + z * z), xn = 2 * (x * y + w * z), xu = 2 * (x * z - w * y);
+  const yu = 2 * (y * z + w * x), zu = 1 - 2 * (x * x + y * y);
+  const heading = (Math.atan2(xe, xn) * deg + 360) % 360;
+  const pitch = Math.asin(Math.max(-1, Math.min(1, xu))) * deg;
+  const roll = Math.atan2(yu, zu) * deg;
+  return [roll, pitch, heading];
+}
+
+// ---- strip charts ------------------------------------------------------------
+class Strip {
+  readonly plot: uPlot;
+  private cols: number[][];
+  constructor(host: HTMLElement, title: string, unit: string, names: string[], colors: string[]) {
+    this.cols = [[], ...names.map(() => [])];
+    const opts: uPlot.Options = {
+      title: `${title} (${unit})`, width: 440, height: 200,
+      scales: { x: { time: false } },
+      axes: [{ label: "t (s)" }, { label: unit, size: 60 }],
+      series: [{ label: "t (s)" }, ...names.map((n, i) => ({ label: n, stroke: colors[i], width: 1.5, spanGaps: true }))],
+    };
+    this.plot = new uPlot(opts, this.cols as uPlot.AlignedData, host);
+  }
+  push(t: number, values: (number | null)[]): void {
+    this.cols[0].push(t);
+    values.forEach((v, i) => this.cols[i + 1].push(v === null ? NaN : v));
+  }
+  trim(windowS: number): void {
+    const t = this.cols[0];
+    if (t.length === 0) return;
+    const cut = t[t.length - 1] - windowS;
+    let n = 0;
+    while (n < t.length && t[n] < cut) n++;
+    if (n > 0) for (const c of this.cols) c.splice(0, n);
+  }
+  draw(): void {
+    // NaN marks an absent value: uPlot draws gaps for null.
+    const data = this.cols.map((c, i) => (i === 0 ? c.slice() : c.map((v) => (isNaN(v) ? null : v))));
+    this.plot.setData(data as uPlot.AlignedData);
+  }
+  lastT(): number | null { const t = this.cols[0]; return t.length ? t[t.length - 1] : null; }
+}
+
+// ---- magnetometer: points, fit, coverage -----------------------------------
+// The thesis calibrates the HMC5883L by min/max over a turn (Figs. 8-9: the
+// XY scatter is an off-centre ellipse before, a centred circle after). With
+// no calibration file the page fits exactly that, live: hard iron = the
+// centre of each axis's min/max, soft iron (diagonal) = the mean half-range
+// over this axis's half-range.
+class MagView {
+  private raw: V3[] = [];
+  private cal: V3[] = [];
+  private min: V3 = [Infinity, Infinity, Infinity];
+  private max: V3 = [-Infinity, -Infinity, -Infinity];
+  private cells = new Uint8Array(60);
+  constructor(private canvas: HTMLCanvasElement, private cover: HTMLCanvasElement, private note: HTMLElement, private calibrated: () => boolean) {}
+
+  add(raw: V3, corrected: V3): void {
+    if (!raw.every(isFinite)) return;
+    this.raw.push(raw); this.cal.push(corrected);
+    if (this.raw.length > 3000) { this.raw.shift(); this.cal.shift(); }
+    for (let i = 0; i < 3; i++) { this.min[i] = Math.min(this.min[i], raw[i]); this.max[i] = Math.max(this.max[i], raw[i]); }
+    this.cells[coverageCell(raw)] = 1;
+  }
+
+  coverage(): number { let n = 0; for (const c of this.cells) n += c; return n / this.cells.length; }
+
+  private fitted(v: V3): V3 {
+    const half = [0, 1, 2].map((i) => (this.max[i] - this.min[i]) / 2);
+    const mean = (half[0] + half[1] + half[2]) / 3;
+    return [0, 1, 2].map((i) => (half[i] > 0 ? ((v[i] - (this.max[i] + this.min[i]) / 2) * mean) / half[i] : 0)) as V3;
+  }
+
+  draw(): void {
+    const g = this.canvas.getContext("2d");
+    if (!g) return;
+    const W = this.canvas.width, H = this.canvas.height;
+    g.fillStyle = "#fff"; g.fillRect(0, 0, W, H);
+    const useFile = this.calibrated();
+    const corrected = useFile ? this.cal : this.raw.map((v) => this.fitted(v));
+    let r = 1;
+    for (const v of this.raw) r = Math.max(r, Math.abs(v[0]), Math.abs(v[1]));
+    for (const v of corrected) r = Math.max(r, Math.abs(v[0]), Math.abs(v[1]));
+    const s = (W / 2 - 20) / r;
+    g.strokeStyle = "#ccc"; g.beginPath(); g.moveTo(W / 2, 0); g.lineTo(W / 2, H); g.moveTo(0, H / 2); g.lineTo(W, H / 2); g.stroke();
+    const dots = (pts: V3[], color: string) => {
+      g.fillStyle = color;
+      for (const v of pts) g.fillRect(W / 2 + v[0] * s - 1, H / 2 - v[1] * s - 1, 2, 2);
+    };
+    dots(this.raw, "rgba(200,40,40,0.55)");
+    dots(corrected, "rgba(30,70,200,0.55)");
+    g.fillStyle = "#333"; g.font = "12px sans-serif";
+    g.fillText("x (µT) →   y (µT) ↑", 8, H - 8);
+    g.fillStyle = "rgba(200,40,40,1)"; g.fillText("measured", 8, 16);
+    g.fillStyle = "rgba(30,70,200,1)"; g.fillText(useFile ? "corrected (calibration file)" : "corrected (live min/max fit, the thesis's method)", 8, 32);
+    this.note.textContent = `${this.raw.length} samples · coverage ${(this.coverage() * 100).toFixed(0)} % of the sphere`;
+    this.drawCoverage();
+  }
+
+  private drawCoverage(): void {
+    const g = this.cover.getContext("2d");
+    if (!g) return;
+    const W = this.cover.width, H = this.cover.height;
+    g.fillStyle = "#fff"; g.fillRect(0, 0, W, H);
+    // 5 bands of equal area (equal steps in sin(elevation)) × 12 sectors of azimuth.
+    for (let b = 0; b < 5; b++) for (let a = 0; a < 12; a++) {
+      g.fillStyle = this.cells[b * 12 + a] ? "#3a8a4a" : "#e4e4e4";
+      g.fillRect(4 + (a * (W - 8)) / 12, 4 + ((4 - b) * (H - 8)) / 5, (W - 8) / 12 - 2, (H - 8) / 5 - 2);
+    }
+  }
+}
+
+function coverageCell(v: V3): number {
+  const n = Math.hypot(v[0], v[1], v[2]) || 1;
+  const band = Math.min(4, Math.floor(((v[2] / n + 1) / 2) * 5));
+  const az = Math.atan2(v[1], v[0]);
+  const sector = Math.min(11, Math.floor(((az + Math.PI) / (2 * Math.PI)) * 12));
+  return band * 12 + sector;
+}
+
+// ---- loop health --------------------------------------------------------------
+function drawLateness(canvas: HTMLCanvasElement, h: NonNullable<Health["loop"]>): void {
+  const g = canvas.getContext("2d");
+  if (!g) return;
+  const W = canvas.width, H = canvas.height;
+  g.fillStyle = "#fff"; g.fillRect(0, 0, W, H);
+  const bins = h.lateness_bins;
+  const logMax = Math.log10(Math.max(...bins, 1) + 1);
+  const bw = (W - 40) / bins.length;
+  g.fillStyle = "#4a6a9a";
+  bins.forEach((c, i) => {
+    const y = (Math.log10(c + 1) / logMax) * (H - 30);
+    g.fillRect(30 + i * bw, H - 18 - y, Math.max(bw - 1, 1), y);
+  });
+  g.fillStyle = "#333"; g.font = "11px sans-serif";
+  g.fillText(`wake-up lateness, ${h.lateness_bin_us.toFixed(0)} µs bins (last: beyond), log count`, 30, 12);
+  g.fillText("0", 30, H - 4);
+  g.fillText(`${((bins.length - 1) * h.lateness_bin_us / 1000).toFixed(1)} ms`, W - 50, H - 4);
+}
+
+function healthTable(table: HTMLTableElement, h: Health): void {
+  const rows: string[] = ["<tr><th></th><th>samples</th><th>gaps</th><th>I2C errors</th><th>saturated</th><th>overflows</th><th>config mismatches</th><th>processing errors</th></tr>"];
+  for (const [name, s] of Object.entries(h.sensors))
+    rows.push(`<tr><th>${name}</th><td>${s.samples}</td><td>${s.gaps}</td><td>${s.device.bus_errors}</td><td>${s.saturated}</td><td>${s.device.overflows}</td><td>${s.device.config_mismatches}</td><td>${s.processing_errors}</td></tr>`);
+  if (h.loop)
+    rows.push(`<tr><th>loop</th><td colspan="7" style="text-align:left">${h.loop.cycles} cycles of ${(h.loop.period_us / 1000).toFixed(1)} ms · ${h.loop.overruns} overruns · ${h.loop.skipped_periods} skipped periods · max lateness ${h.loop.max_lateness_us.toFixed(0)} µs</td></tr>`);
+  rows.push(`<tr><th>server</th><td colspan="7" style="text-align:left">${h.server.clients} clients · ${h.server.frames_dropped} frames dropped for slow clients</td></tr>`);
+  table.innerHTML = rows.join("");
+}
+
+// ---- the page ---------------------------------------------------------------------
+const state = {
+  frames: 0, healths: 0, lastSeq: 0, paused: false, windowS: 10, hello: null as Hello | null,
+  replay: null as ReplayState | null, errors: [] as string[], lastQuaternion: null as [number, number, number, number] | null,
+};
+
+function main(): void {
+  const view = new BoardView(el("board"));
+  const colors = ["#d22", "#1a1", "#23d"];
+  const charts = {
+    accel: new Strip(el("chart-accel"), "acceleration", "m/s²", ["x", "y", "z"], colors),
+    gyro: new Strip(el("chart-gyro"), "angular rate", "rad/s", ["x", "y", "z"], colors),
+    mag: new Strip(el("chart-mag"), "magnetic field", "µT", ["x", "y", "z"], colors),
+    angles: new Strip(el("chart-angles"), "angles", "°", ["tilt x", "tilt y", "heading", "fused roll", "fused pitch", "fused heading"],
+      ["#d22", "#1a1", "#23d", "#f90", "#0aa", "#a0a"]),
+  };
+  const mag = new MagView(el<HTMLCanvasElement>("magplot"), el<HTMLCanvasElement>("coverage"), el("mag-note"), () => state.hello?.calibrated ?? false);
+  const status = el("status");
+
+  const pauseButton = el<HTMLButtonElement>("pause");
+  pauseButton.onclick = () => { state.paused = !state.paused; pauseButton.textContent = state.paused ? "Resume charts" : "Pause charts"; };
+  const windowSelect = el<HTMLSelectElement>("window");
+  windowSelect.onchange = () => { state.windowS = Number(windowSelect.value); };
+
+  let socket: WebSocket | null = null;
+  const send = (m: object) => { if (socket && socket.readyState === WebSocket.OPEN) socket.send(JSON.stringify({ version: kVersion, ...m })); };
+  const play = el<HTMLButtonElement>("play"), seek = el<HTMLInputElement>("seek"), speed = el<HTMLSelectElement>("speed");
+  play.onclick = () => send({ type: "control", action: state.replay?.playing ? "pause" : "play" });
+  speed.onchange = () => send({ type: "control", action: "speed", speed: Number(speed.value) });
+  let seeking = false;
+  seek.oninput = () => { seeking = true; };
+  seek.onchange = () => { seeking = false; send({ type: "control", action: "seek", position_s: Number(seek.value) }); };
+
+  const onFrame = (f: Frame) => {
+    state.frames++;
+    state.lastSeq = f.seq;
+    // The charts keep collecting while paused only up to their window; the drawing stops.
+    for (const s of f.accel) charts.accel.push(s[0], [s[1], s[2], s[3]]);
+    for (const s of f.gyro) charts.gyro.push(s[0], [s[1], s[2], s[3]]);
+    for (const s of f.mag) { charts.mag.push(s[0], [s[1], s[2], s[3]]); mag.add([s[4], s[5], s[6]], [s[1], s[2], s[3]]); }
+    const a = f.angles;
+    let euler: [number, number, number] | null = null;
+    if (f.fused) {
+      state.lastQuaternion = f.fused.q;
+      view.setOrientation(f.fused.q);
+      euler = eulerFromQuaternion(f.fused.q);
+    }
+    if (f.t_s !== null && a) {
+      charts.angles.push(f.t_s, [a.tilt_x_deg, a.tilt_y_deg, a.heading_deg, euler ? euler[0] : null, euler ? euler[1] : null, euler ? euler[2] : null]);
+      el("a-x").textContent = fmt(a.tilt_x_deg); el("a-y").textContent = fmt(a.tilt_y_deg);
+      el("m-heading").textContent = fmt(a.heading_deg); el("m-rotated").textContent = fmt(a.rotated_deg);
+      el("g-x").textContent = fmt(a.gyro_angle_deg?.[0]); el("g-y").textContent = fmt(a.gyro_angle_deg?.[1]); el("g-z").textContent = fmt(a.gyro_angle_deg?.[2]);
+      el("g-state").textContent = a.gyro_state ? `(${a.gyro_state})` : "";
+    }
+    if (euler) { el("f-roll").textContent = fmt(euler[0]); el("f-pitch").textContent = fmt(euler[1]); el("f-heading").textContent = fmt(euler[2]); }
+  };
+
+  const onReplay = (r: ReplayState) => {
+    const previous = state.replay;
+    state.replay = r;
+    el("replay").hidden = false;
+    play.textContent = r.playing ? "Pause" : "Play";
+    seek.max = String(r.duration_s);
+    if (!seeking) seek.value = String(r.position_s);
+    el("position").textContent = `${r.position_s.toFixed(1)} / ${r.duration_s.toFixed(1)} s`;
+    if (previous && r.position_s < previous.position_s - 1e-6) for (const c of Object.values(charts)) c.trim(-Infinity);  // seeked back: start the charts again
+  };
+
+  const onMessage = (m: Message) => {
+    if (m.version !== kVersion) { state.errors.push(`version ${m.version} (this page knows ${kVersion})`); return; }
+    switch (m.type) {
+      case "hello":
+        state.hello = m;
+        el("source").textContent = `${m.source}: ${m.description}`;
+        el("filter").textContent = m.filter ? `(${m.filter})` : "(no fusion filter)";
+        el("fused-name").textContent = m.filter ? `(${m.filter})` : "";
+        el("method-note").textContent = m.method === "thesis"
+          ? "Thesis method (SPEC §1): tilt = angle of the x and y axes, level heading, gyro bias from the first 200 samples."
+          : "Product method: aerospace roll and pitch, tilt-compensated heading, gyro bias at rest.";
+        break;
+      case "frame": onFrame(m); break;
+      case "health":
+        state.healths++;
+        healthTable(el<HTMLTableElement>("health"), m);
+        if (m.loop) drawLateness(el<HTMLCanvasElement>("lateness"), m.loop);
+        break;
+      case "replay": onReplay(m); break;
+      case "error": state.errors.push(m.message); el("error").textContent = m.message; break;
+      case "pong": break;
+    }
+  };
+
+  const connect = () => {
+    const ws = new WebSocket(`ws://${location.host}/ws`);
+    socket = ws;
+    ws.onopen = () => { status.textContent = "live"; status.className = "status live"; };
+    ws.onclose = () => { status.textContent = "disconnected: retrying"; status.className = "status down"; setTimeout(connect, 1000); };
+    ws.onmessage = (e: MessageEvent) => {
+      try { onMessage(JSON.parse(String(e.data)) as Message); } catch (err) { state.errors.push(String(err)); }
+    };
+  };
+  connect();
+
+  // Drawing at the display's rate, not the stream's.
+  const draw = () => {
+    for (const c of Object.values(charts)) c.trim(state.windowS * (state.paused ? 3 : 1));
+    if (!state.paused) { for (const c of Object.values(charts)) c.draw(); mag.draw(); }
+    requestAnimationFrame(draw);
+  };
+  requestAnimationFrame(draw);
+
+  // For the browser tests and the curious (read-only use).
+  (window as unknown as { imulabServe: object }).imulabServe = {
+    state, charts, view,
+    chartLastT: (name: keyof typeof charts) => { const t = charts[name].plot.data[0]; return t.length ? t[t.length - 1] : null; },
+    send,
+  };
+}
+
+main();

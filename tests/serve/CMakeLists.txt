@@ -1,0 +1,14 @@
+# imulab serve (issue 7): the server in C++ (assets only, 404s, 20 clients,
+# a client that never reads), the live stream on the emulated stick and the
+# replay player; the page end to end in headless Chromium (*.mjs).
+imulab_add_test(test_serve SOURCES test_server.cpp test_stream.cpp
+                LIBS imulab_serve imulab_web_assets imulab_sim imulab_probe imulab_stick nlohmann_json::nlohmann_json
+                LABELS unit)
+target_include_directories(test_serve PRIVATE ${PROJECT_SOURCE_DIR})
+
+foreach(t serve_page serve_replay)
+  add_test(NAME serve.e2e.${t}
+           COMMAND ${IMULAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/${t}.mjs $<TARGET_FILE:imulab> ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(serve.e2e.${t} PROPERTIES LABELS "e2e;browser" TIMEOUT 120
+                       ENVIRONMENT "IMULAB_WEB_NODE_MODULES=${IMULAB_WEB_NODE_MODULES}")
+endforeach()
