@@ -201,7 +201,7 @@ Result<Analysis> analyse_fusion(const Loaded& rec, Context& ctx) {
       "of the product runs over the same recording (each chip at its own rate: gyroscope 125 Hz, accelerometer "
       "100 Hz, magnetometer 15 Hz; our calibration from experiment 1 applied to the accelerometer and the "
       "magnetometer; the gyroscope's bias from the first 11 still seconds), and its orientation is compared with the rig's truth: the total angle between the two, "
-      "the tilt error (the angle between the estimated and true vertical) and the heading error. The first 15 s "
+      "the tilt error (the angle between the estimated and true vertical) and the heading error (the filters' magnetic north turned to true north by the WMM declination). The first 15 s "
       "(convergence) are left out."});
   const auto motion = rec.plan.motion();
   const auto* gchip = rec.header.chip(SensorId::Gyro);
@@ -230,6 +230,7 @@ Result<Analysis> analyse_fusion(const Loaded& rec, Context& ctx) {
       }
     if (n > 0) gyro_bias /= static_cast<double>(n);
   }
+  const Quat to_true_north(Eigen::AngleAxisd(-units::deg_to_rad(declination_deg(rec)), Vec3::UnitZ()));
   json res = json::object();
   for (const auto& name : fusion::filter_names()) {
     IMULAB_TRY_ASSIGN(auto filter, fusion::make_filter(name, period));
@@ -251,7 +252,11 @@ Result<Analysis> analyse_fusion(const Loaded& rec, Context& ctx) {
       if (!acc) continue;
       fusion::ImuSample in{x.sample.value - gyro_bias, *acc, mag};
       mag.reset();  // each magnetometer sample used once (a 6D update otherwise)
-      const fusion::Estimate e = filter->update(in);
+      fusion::Estimate e = filter->update(in);
+      // The filters' north is the field's (magnetic); the rig's is true north:
+      // heading_true = heading_magnetic + declination (east positive), a turn
+      // about up by −declination.
+      e.earth_from_sensor = (to_true_north * e.earth_from_sensor).normalized();
       const double ts = to_seconds(x.sample.t);
       if (ts < 15.0) continue;
       const Quat truth = motion->at(x.sample.t).orientation;
