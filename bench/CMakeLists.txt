@@ -17,3 +17,9 @@ add_executable(bench_fusion bench_fusion.cpp)
 target_link_libraries(bench_fusion PRIVATE imulab_fusion benchmark::benchmark)
 add_executable(bench_fusion_instructions bench_fusion_instructions.cpp)
 target_link_libraries(bench_fusion_instructions PRIVATE imulab_fusion)
+
+# imulab serve: sample-to-client latency over WebSocket on the emulated stick
+# in real time, against the loopback WebSocket round trip (src/serve).
+add_executable(bench_serve_latency bench_serve_latency.cpp)
+target_link_libraries(bench_serve_latency PRIVATE imulab_serve imulab_sim imulab_probe imulab_stick nlohmann_json::nlohmann_json)
+target_include_directories(bench_serve_latency PRIVATE ${PROJECT_SOURCE_DIR})

@@ -18,6 +18,7 @@ void add_replay_command(CLI::App& app, int& exit_code);
 void add_eval_command(CLI::App& app, int& exit_code);  // eval broad
 void add_allan_command(CLI::App& app, int& exit_code);
 void add_study_command(CLI::App& app, int& exit_code);  // the reliability study and its report
+void add_serve_command(CLI::App& app, int& exit_code);  // the live view in a browser
 void add_emulate_command(CLI::App& app, int& exit_code, const char* argv0);
 
 // Exit codes (sysexits.h spirit): 0 ok, 1 the check failed (a chip missing

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   imulab::app::add_eval_command(app, exit_code);
   imulab::app::add_allan_command(app, exit_code);
   imulab::app::add_study_command(app, exit_code);
+  imulab::app::add_serve_command(app, exit_code);
   imulab::app::add_emulate_command(app, exit_code, argv[0]);
   try {
     app.parse(argc, argv);
