@@ -23,3 +23,9 @@ target_link_libraries(bench_fusion_instructions PRIVATE imulab_fusion)
 add_executable(bench_serve_latency bench_serve_latency.cpp)
 target_link_libraries(bench_serve_latency PRIVATE imulab_serve imulab_sim imulab_probe imulab_stick nlohmann_json::nlohmann_json)
 target_include_directories(bench_serve_latency PRIVATE ${PROJECT_SOURCE_DIR})
+
+# imulab study: the default and quick studies and a --from re-analysis,
+# against one experiment, in the same run (src/study).
+add_executable(bench_study bench_study.cpp)
+target_link_libraries(bench_study PRIVATE imulab_study benchmark::benchmark)
+target_include_directories(bench_study PRIVATE ${PROJECT_SOURCE_DIR})
