@@ -103,9 +103,9 @@ void cycle_read_process_enqueue(benchmark::State& state, const char* fusion_filt
   state.counters["samples_per_cycle"] = benchmark::Counter(static_cast<double>(samples) / state.iterations());
 }
 void BM_LoopCycleReadProcessEnqueue(benchmark::State& state) { cycle_read_process_enqueue(state, ""); }
-BENCHMARK(BM_LoopCycleReadProcessEnqueue);
+BENCHMARK(BM_LoopCycleReadProcessEnqueue)->Unit(benchmark::kMicrosecond);
 void BM_LoopCycleReadProcessEnqueueVqf(benchmark::State& state) { cycle_read_process_enqueue(state, "vqf"); }
-BENCHMARK(BM_LoopCycleReadProcessEnqueueVqf);
+BENCHMARK(BM_LoopCycleReadProcessEnqueueVqf)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -17,7 +17,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
  public:
   explicit RatioReporter(std::string baseline) : baseline_(std::move(baseline)) {}
   void ReportRuns(const std::vector<Run>& runs) override {
-    for (const auto& r : runs) cpu_ns_[r.benchmark_name()] = r.GetAdjustedCPUTime();
+    // Adjusted times are in each benchmark's own display unit: back to ns.
+    for (const auto& r : runs)
+      cpu_ns_[r.benchmark_name()] = r.GetAdjustedCPUTime() / benchmark::GetTimeUnitMultiplier(r.time_unit) * 1e9;
     ConsoleReporter::ReportRuns(runs);
   }
   void print_ratios() const {
