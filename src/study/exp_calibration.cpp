@@ -75,13 +75,20 @@ Result<Analysis> analyse_calibration(const Loaded& rec, Context& ctx) {
     if (n == 0) return make_error(ErrorKind::InvalidArgument, "calibration: no accelerometer readings in " + six[c]->name);
     table.col(c) = sum / static_cast<double>(n) / g0;
   }
+  // The thesis measured Table 3 before it wrote its offsets (it derived them
+  // from it); here the drivers have written them already (OFS −3, −3, −5 LSB
+  // of 15.6 mg, ADXL345 DS p.24, added by the chip): they are taken out again
+  // so that Tables 3–4 compare with the thesis's.
+  const Vec3 ofs_g = Vec3(-3, -3, -5) * calib::kAdxl345OffsetMgPerLsb * 1e-3;
+  for (int c = 0; c < 6; ++c) table.col(c) -= ofs_g;
   const auto offsets = calib::thesis_six_position_offsets(table);
   const auto updown = calib::six_pose_bias_scale(table);
   {
     report::Table t;
     t.id = "table3";
     t.title = "Table 3 — six-position test: mean reading per axis and position [g]";
-    t.caption = "200 readings of the 0.1 s loop per position, chips' OFS registers at the thesis's −3, −3, −5 LSB. "
+    t.caption = "200 readings of the 0.1 s loop per position, the OFS registers' −3, −3, −5 LSB taken out again (the "
+                "thesis measured this table before writing them). "
                 "Rows: measured axis (ours), then the thesis's published value (SPEC §2) in the next row.";
     t.columns = {"axis", "source", "X+ [g]", "X− [g]", "Y+ [g]", "Y− [g]", "Z+ [g]", "Z− [g]"};
     const char* axes = "XYZ";
@@ -97,10 +104,9 @@ Result<Analysis> analyse_calibration(const Loaded& rec, Context& ctx) {
     }
     out.section.blocks.push_back(t);
   }
-  // Truth: the chip's bias plus its offset registers (thesis −3, −3, −5 LSB
-  // of 15.6 mg, ADXL345 DS p.24), scale 1 + scale error (src/sim/physics.cpp).
-  const Vec3 ofs_g = Vec3(-3, -3, -5) * calib::kAdxl345OffsetMgPerLsb * 1e-3;
-  const Vec3 true_bias_g = truth.accel.bias / g0 + ofs_g;
+  // Truth: the chip's own bias (the offset registers taken out above), scale
+  // 1 + scale error (src/sim/physics.cpp).
+  const Vec3 true_bias_g = truth.accel.bias / g0;
   const Vec3 true_scale = Vec3::Ones() + truth.accel.scale_error;
   {
     report::Table t;
@@ -108,7 +114,7 @@ Result<Analysis> analyse_calibration(const Loaded& rec, Context& ctx) {
     t.title = "Table 4 — accelerometer offset: the thesis's method beside the up/down pair and the truth";
     t.caption = "Thesis: each row's mean over all six positions (biased: it mixes in cross-axis terms, and ignores "
                 "scale; SPEC §4.4). Up/down: bias (up+down)/2 and scale (up−down)/2 per axis. Truth: the emulator's "
-                "injected bias with the OFS registers applied, and 1 + its scale error.";
+                "injected bias (before the offset registers) and 1 + its scale error.";
     t.columns = {"axis", "thesis method [mg]", "thesis published [mg]", "up/down bias [mg]", "true bias [mg]",
                  "up/down scale", "true scale"};
     for (int r = 0; r < 3; ++r)
@@ -148,13 +154,14 @@ Result<Analysis> analyse_calibration(const Loaded& rec, Context& ctx) {
     t.id = "accel_fit12";
     t.title = "Accelerometer, 12-parameter least-squares fit on the rig's known poses (SPEC §4.4)";
     t.caption = fmt::format("{} poses; bias, scale and cross-axis terms with their standard uncertainties (the fit's "
-                            "covariance, with the bias wander as type B), beside the emulator's injected values. "
-                            "Residual rms {:.4f} m/s².",
+                            "covariance, with the bias wander as type B), beside the emulator's injected values (the bias "
+                            "at 25 °C with the offset registers; the die warms by up to 5 °C at 0.4 mg/°C, so the "
+                            "fitted bias sits up to ~0.02 m/s² from it). Residual rms {:.4f} m/s².",
                             fit.poses, fit.residual_rms_mps2);
     t.columns = {"parameter", "fit", "u (1σ)", "truth", "fit − truth"};
     const char* ax[] = {"x", "y", "z"};
     for (int i = 0; i < 3; ++i) {
-      const double tb = true_bias_g[i] * g0;
+      const double tb = (true_bias_g[i] + ofs_g[i]) * g0;  // the fit sees the registers' offsets
       t.rows.push_back({txt(fmt::format("bias {} [m/s²]", ax[i])), num(fit.bias_mps2[i], 4), num(fit.bias_sigma_mps2[i], 4),
                         num(tb, 4), num(fit.bias_mps2[i] - tb, 4)});
     }
@@ -177,7 +184,7 @@ Result<Analysis> analyse_calibration(const Loaded& rec, Context& ctx) {
                                 {"misalignment_rad", vec(fit.parts.misalignment_rad)},
                                 {"misalignment_sigma_rad", vec(fit.parts_sigma.misalignment_rad)},
                                 {"residual_rms_mps2", fit.residual_rms_mps2},
-                                {"true_bias_mps2", vec(true_bias_g * g0)},
+                                {"true_bias_mps2", vec((true_bias_g + ofs_g) * g0)},
                                 {"true_scale", vec(true_scale)},
                                 {"true_misalignment_rad", vec(truth.accel.misalignment_rad)}};
 
