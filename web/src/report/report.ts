@@ -149,7 +149,10 @@ function pathBuilder(style: Style, prepared: Prepared): uPlot.Series.PathBuilder
     const sx = prepared.mode === 1 ? u.series[0].scale! : "x";
     const line = new Path2D();
     const dots = new Path2D();
-    const radius = style === "points" ? 2.6 * devicePixelRatio : 2.2 * devicePixelRatio;
+    // Smaller markers when they would overlap (more than one per 4 px).
+    const count = prepared.raw[si - 1].x.length;
+    const crowded = count * 4 * devicePixelRatio > u.bbox.width;
+    const radius = (crowded ? 1.3 : style === "points" ? 2.6 : 2.2) * devicePixelRatio;
     const dot = (px: number, py: number) => {
       dots.moveTo(px + radius, py);
       dots.arc(px, py, radius, 0, 2 * Math.PI);
@@ -230,7 +233,10 @@ function bandsHook(prepared: Prepared, colours: string[], styles: Style[]) {
     ctx.clip();
     prepared.raw.forEach((r, k) => {
       if (!r.low || !r.high || u.series[k + 1].show === false) return;
-      if (styles[k] === "points" || !increasing(r.x)) {
+      // Bars for points unless they stand closer than 4 px (a thousand
+      // readings in a figure): then a band, which stays readable.
+      const dense = r.x.length * 4 * devicePixelRatio > u.bbox.width;
+      if (!increasing(r.x) || (styles[k] === "points" && !dense)) {
         errorBars(u, r, sx, colours[k]);
         return;
       }
