@@ -13,6 +13,7 @@
 #include "core/units.hpp"
 #include "emulated_gyro_truth.hpp"
 #include "estimation/angles.hpp"
+#include "stats/distributions.hpp"
 #include "study/acquire.hpp"
 #include "study/experiment.hpp"
 #include "study/study.hpp"
@@ -108,7 +109,7 @@ TEST_F(StudyQuick, AccelerometerBiasesAgreeWithTheInjectedErrors) {
   const Mat3 gain = (Mat3::Identity() + Mat3(m.accel.scale_error.asDiagonal())) * cross_axis(m.accel.misalignment_rad);
   const Vec3 ofs = Vec3(-3, -3, -5) * 0.0156 * units::kStandardGravity_mps2;
   const auto motion = rec.plan.motion();
-  int checked = 0;
+  int checked = 0, covered = 0;
   double largest_bias = 0;
   for (const char* axis : {"x", "y"}) {
     const auto ws = rec.plan.in_phase(axis);
@@ -127,11 +128,20 @@ TEST_F(StudyQuick, AccelerometerBiasesAgreeWithTheInjectedErrors) {
       const double bias = rows[i]["bias"].get<double>();
       const double ua = rows[i]["type_a_u"].get<double>();
       EXPECT_NEAR(bias, predicted, 4.0 * ua + 0.06) << axis << " " << ref;
+      // The type A interval alone (k for ν = n_eff − 1): how often it holds the predicted bias.
+      const double k = stats::coverage_factor(0.95, rows[i]["type_a_dof"].get<double>());
+      if (std::abs(bias - predicted) <= k * ua) ++covered;
       largest_bias = std::max(largest_bias, std::abs(predicted));
       ++checked;
     }
   }
   EXPECT_EQ(checked, 34);
+  std::printf("type A 95 %% intervals holding the predicted bias: %d of %d\n", covered, checked);
+  // Coverage (issue 6: "about 95 % of intervals hold the truth"): of 34
+  // intervals at 95 %, at least 29 (P(X ≤ 28) ≈ 2 % for a correct interval);
+  // the full U adds the protractor's type B, not an error on the virtual rig.
+  // Measured with seed 5: 32 of 34.
+  EXPECT_GE(covered, 29);
   EXPECT_GT(largest_bias, 0.5);  // the injected errors are visible, so the agreement means something
 }
 
