@@ -138,7 +138,7 @@ TEST_F(StudyQuick, AccelerometerBiasesAgreeWithTheInjectedErrors) {
   EXPECT_EQ(checked, 34);
   std::printf("type A 95 %% intervals holding the predicted bias: %d of %d\n", covered, checked);
   // Coverage (issue 6: "about 95 % of intervals hold the truth"): of 34
-  // intervals at 95 %, at least 29 (P(X ≤ 28) ≈ 2 % for a correct interval);
+  // intervals at 95 %, at least 29 (P(X ≤ 28) ≈ 1 % for a correct interval, Bin(34, 0.95));
   // the full U adds the protractor's type B, not an error on the virtual rig.
   // Measured with seed 5: 32 of 34.
   EXPECT_GE(covered, 29);
