@@ -21,7 +21,10 @@ struct ReplayOptions {
   Nanos frame_period{20'000'000};
   Nanos state_period{250'000'000};  // a replay message at least this often (the page's position slider)
   Nanos health_period{500'000'000};
-  bool start_playing = true;
+  // A replay starts paused at 0 and plays when a client says play: started
+  // playing with the server, a short recording was over before a page could
+  // open (the browser takes seconds to start), and the person saw only its end.
+  bool start_playing = false;
 };
 
 class ReplayPlayer {
@@ -71,7 +74,7 @@ class ReplayPlayer {
   FrameBuilder builder_;
   std::size_t next_ = 0;      // first sample not yet fed
   double position_s_ = 0.0;   // played so far, from the first sample
-  bool playing_ = true;
+  bool playing_ = false;
   double speed_ = 1.0;
   bool state_changed_ = true;
   bool seeked_ = false;       // a frame is due now (the page must see the new position's estimate)

@@ -28,20 +28,24 @@ try {
   const url = await serve.url;
   const page = await openPage(browser, url, failures);
   await page.goto(url, { waitUntil: "load" });
-  await page.waitForFunction(() => window.imulabServe && window.imulabServe.state.replay && window.imulabServe.state.frames > 10,
-                             null, { timeout: 20000 });
+  await page.waitForFunction(() => window.imulabServe && window.imulabServe.state.replay, null, { timeout: 20000 });
   check(await page.$eval("#replay", (e) => !e.hidden), "replay controls hidden");
   const r0 = await replay(page);
   check(Math.abs(r0.duration_s - 12) < 0.2, `replay state: ${JSON.stringify(r0)}`);
-  // The replay started playing with the server, before the browser was up:
-  // it may have reached the end, and stopped there. Play (from the start, at the end).
-  if (!r0.playing) {
-    check(r0.at_end, `a replay that is not playing before any control is not at its end: ${JSON.stringify(r0)}`);
-    await page.click("#play");
-    await page.waitForFunction(() => window.imulabServe.state.replay.playing, null, { timeout: 5000 });
-    const r = await replay(page);
-    check(r.position_s < 2, `play at the end did not start again: ${JSON.stringify(r)}`);
-  }
+  // A replay waits paused at 0 for a play (src/serve/PROTOCOL.md): the server
+  // started seconds before this page, and still nothing has played.
+  check(!r0.playing && r0.position_s === 0 && !r0.at_end, `a replay before any play: ${JSON.stringify(r0)}`);
+  await sleep(1000);
+  const rWait = await replay(page);
+  const framesWaiting = await page.evaluate(() => window.imulabServe.state.frames);
+  check(!rWait.playing && rWait.position_s === 0 && framesWaiting === 0,
+        `a replay nobody pressed play on moved: ${JSON.stringify(rWait)}, ${framesWaiting} frames`);
+  check((await page.$eval("#play", (e) => e.textContent)) === "Play", "the play button does not offer Play before the start");
+  await page.click("#play");
+  await page.waitForFunction(() => window.imulabServe.state.replay.playing && window.imulabServe.state.frames > 10 &&
+                             window.imulabServe.state.replay.position_s > 0.1, null, { timeout: 5000 });
+  const rPlaying = await replay(page);
+  check(rPlaying.position_s < 3, `after play: ${JSON.stringify(rPlaying)}`);
 
   // Pause holds the position.
   await page.click("#play");

@@ -208,6 +208,30 @@ TEST(ServeReplay, ControlsPlayPauseSeekSpeed) {
   EXPECT_EQ(json::parse(p.set_speed(100.0))["speed"], kMaxSpeed);  // clamped (the parser refuses it before)
 }
 
+// With the default options a replay waits at 0, sending its state but no
+// frame, until a client says play (a page opened after the server started
+// would otherwise have missed the start, or the whole of a short recording).
+TEST(ServeReplay, StartsPausedAtZeroUntilPlay) {
+  auto player = ReplayPlayer::create(still_recording(), make, "");
+  ASSERT_TRUE(player.ok()) << player.error().to_string();
+  ReplayPlayer& p = **player;
+  Published published;
+  const auto t0 = std::chrono::steady_clock::now();
+  p.run([&] { return std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(300); }, std::ref(published), {});
+  EXPECT_TRUE(published.of("frame").empty());
+  ASSERT_FALSE(published.of("replay").empty());
+  EXPECT_FALSE(published.of("replay").front()["playing"].get<bool>());
+  EXPECT_EQ(published.of("replay").back()["position_s"], 0.0);
+  EXPECT_FALSE(p.state().playing);
+  EXPECT_EQ(p.state().position_s, 0.0);
+
+  EXPECT_TRUE(json::parse(p.play())["playing"].get<bool>());
+  const auto t1 = std::chrono::steady_clock::now();
+  p.run([&] { return std::chrono::steady_clock::now() - t1 < std::chrono::milliseconds(300); }, std::ref(published), {});
+  EXPECT_FALSE(published.of("frame").empty());
+  EXPECT_NEAR(p.state().position_s, 0.3, 0.1);  // 1x for 0.3 s of wall time
+}
+
 TEST(ServeReplay, RefusesAnEmptyRecording) {
   auto p = ReplayPlayer::create({}, make, "");
   ASSERT_FALSE(p.ok());
