@@ -28,18 +28,17 @@ export async function stopServe(s) {
   return r;
 }
 
-// The board view's pixels (WebGL, drawn with preserveDrawingBuffer): copied
+// A WebGL view's pixels (the board's by default, drawn with preserveDrawingBuffer): copied
 // into a 2-D canvas, then a 64 × 48 grid of samples and the share of pixels
 // that are not the background.
-export async function boardPixels(page) {
-  return page.evaluate(() => {
-    const gl = document.querySelector("#board canvas");
+export async function boardPixels(page, selector = "#board canvas", background = [0xee, 0xf1, 0xf4]) {
+  return page.evaluate(([selector, bg]) => {
+    const gl = document.querySelector(selector);
     const c = document.createElement("canvas");
     c.width = gl.width; c.height = gl.height;
     const g = c.getContext("2d");
     g.drawImage(gl, 0, 0);
     const d = g.getImageData(0, 0, c.width, c.height).data;
-    const bg = [0xee, 0xf1, 0xf4];
     let other = 0;
     for (let i = 0; i < d.length; i += 4)
       if (Math.abs(d[i] - bg[0]) + Math.abs(d[i + 1] - bg[1]) + Math.abs(d[i + 2] - bg[2]) > 30) other++;
@@ -49,7 +48,7 @@ export async function boardPixels(page) {
       grid.push(d[i], d[i + 1], d[i + 2]);
     }
     return { width: c.width, height: c.height, nonBackground: other / (c.width * c.height), grid };
-  });
+  }, [selector, background]);
 }
 
 export function gridDifference(a, b) {

@@ -35,6 +35,20 @@ try {
   const changed = gridDifference(p1, p2);
   check(changed > 0.01, `the 3D canvas did not change as the board turned (${(changed * 100).toFixed(2)} % of samples)`);
 
+  // The magnetometer's sphere: drawn (WebGL), its points and covered cells
+  // exposed as data- attributes, and the coverage rising as the board tumbles
+  // (heading 12 °/s, roll ±50°, pitch ±35°: the field sweeps new cells).
+  const sphere = () => page.$eval("#magsphere", (e) => ({ cells: Number(e.dataset.coveredCells), points: Number(e.dataset.points),
+                                                          radius: Number(e.dataset.radiusUt), note: document.querySelector("#mag-note").textContent }));
+  await page.waitForFunction(() => Number(document.querySelector("#magsphere").dataset.points) > 0, null, { timeout: 10000 });
+  const s1 = await sphere();
+  const sp = await boardPixels(page, "#magsphere canvas", [0xf4, 0xf6, 0xf8]);
+  // 1.5 % is ~4000 pixels: the 60 cells, the axes and the points (an empty scene is 0 %).
+  check(sp.nonBackground > 0.015, `sphere canvas nearly blank: ${(sp.nonBackground * 100).toFixed(1)} % not background`);
+  // The live min/max fit from a short arc gives a sphere smaller than the field (~50 µT at the
+  // emulated site): its radius is only checked to be a field's order of magnitude.
+  check(s1.radius > 5 && s1.radius < 80, `sphere radius ${s1.radius} µT`);
+
   // Charts: drawn and moving.
   for (const id of ["chart-accel", "chart-gyro", "chart-mag", "chart-angles"])
     check(await canvasIsDrawn(page, `#${id} canvas`), `#${id} not drawn`);
@@ -82,6 +96,15 @@ try {
   await sleep(500);
   check((await page.evaluate(() => window.imulabServe.state.frames)) > g1 + 10, "the stream stopped after a refused message");
 
+  // By now the board has tumbled several seconds more: more points, more covered cells.
+  const s2 = await sphere();
+  check(s2.points > s1.points, `no new magnetometer points: ${s1.points} -> ${s2.points}`);
+  check(s2.cells > s1.cells, `coverage did not rise as the board tumbled: ${s1.cells} -> ${s2.cells} cells (${s1.points} -> ${s2.points} points)`);
+  check(s2.cells < 60 && new RegExp(`coverage ${s2.cells} of 60 cells`).test(s2.note), `coverage note: ${s2.note}`);
+  const sp2 = await boardPixels(page, "#magsphere canvas", [0xf4, 0xf6, 0xf8]);
+  check(gridDifference(sp, sp2) > 0.005, `the sphere view did not change as cells were covered`);
+  console.log(`sphere: ${s1.cells} -> ${s2.cells} cells covered, ${s1.points} -> ${s2.points} points, radius ${s2.radius} µT`);
+  await page.locator("#magsphere").scrollIntoViewIfNeeded();
   await page.screenshot({ path: path.join(outDir, "serve_page.png"), fullPage: true });
 } catch (e) {
   failures.push(String(e && e.stack ? e.stack : e));

@@ -4,6 +4,7 @@
 // WebSocket stream of src/serve/PROTOCOL.md (version 1).
 import * as THREE from "three";
 import uPlot from "uplot";
+import { MagSphereView, coverageCell, kCells } from "./mag_sphere";
 
 // ---- the messages (src/serve/PROTOCOL.md) --------------------------------
 type V3 = [number, number, number];
@@ -195,75 +196,121 @@ class Strip {
 // no calibration file the page fits exactly that, live: hard iron = the
 // centre of each axis's min/max, soft iron (diagonal) = the mean half-range
 // over this axis's half-range.
+// The page keeps the last kMagPoints samples (a ring buffer: 6000 are 33 min
+// of the thesis's 3 Hz, 80 s at 75 Hz); the min/max fit uses every sample
+// since the page opened (or the last reset).
+const kMagPoints = 6000;
+
 class MagView {
-  private raw: V3[] = [];
-  private cal: V3[] = [];
+  private raw = new Float32Array(kMagPoints * 3);   // ring buffer, measured (µT)
+  private cal = new Float32Array(kMagPoints * 3);   // ring buffer, the stream's corrected (µT)
+  private head = 0;                                 // next slot to write
+  private count = 0;
+  private total = 0;                                // samples since the start or the reset
+  // Oldest first, recomputed at each draw (the live fit moves).
+  private shownRaw = new Float32Array(kMagPoints * 3);
+  private shownCal = new Float32Array(kMagPoints * 3);
   private min: V3 = [Infinity, Infinity, Infinity];
   private max: V3 = [-Infinity, -Infinity, -Infinity];
-  private cells = new Uint8Array(60);
-  constructor(private canvas: HTMLCanvasElement, private cover: HTMLCanvasElement, private note: HTMLElement, private calibrated: () => boolean) {}
+  private cells = new Uint8Array(kCells);
+  private radiusUT = 0;
+  private sphere: MagSphereView;
+  private dirty = true;
 
-  add(raw: V3, corrected: V3): void {
-    if (!raw.every(isFinite)) return;
-    this.raw.push(raw); this.cal.push(corrected);
-    if (this.raw.length > 3000) { this.raw.shift(); this.cal.shift(); }
-    for (let i = 0; i < 3; i++) { this.min[i] = Math.min(this.min[i], raw[i]); this.max[i] = Math.max(this.max[i], raw[i]); }
-    this.cells[coverageCell(raw)] = 1;
+  constructor(private canvas: HTMLCanvasElement, sphereHost: HTMLElement, private note: HTMLElement, private calibrated: () => boolean) {
+    this.sphere = new MagSphereView(sphereHost, kMagPoints);
   }
 
-  coverage(): number { let n = 0; for (const c of this.cells) n += c; return n / this.cells.length; }
+  add(raw: V3, corrected: V3): void {
+    if (!raw.every(isFinite) || !corrected.every(isFinite)) return;
+    for (let i = 0; i < 3; i++) {
+      this.raw[3 * this.head + i] = raw[i]; this.cal[3 * this.head + i] = corrected[i];
+      this.min[i] = Math.min(this.min[i], raw[i]); this.max[i] = Math.max(this.max[i], raw[i]);
+    }
+    this.head = (this.head + 1) % kMagPoints;
+    this.count = Math.min(this.count + 1, kMagPoints);
+    this.total++;
+    this.dirty = true;
+  }
 
-  private fitted(v: V3): V3 {
+  reset(): void {
+    this.head = 0; this.count = 0; this.total = 0;
+    this.min = [Infinity, Infinity, Infinity]; this.max = [-Infinity, -Infinity, -Infinity];
+    this.dirty = true;
+  }
+
+  coveredCells(): number { let n = 0; for (const c of this.cells) n += c; return n; }
+
+  // The live min/max fit. Each axis's soft-iron scale is held within
+  // [0.5, 2]: from a short arc one axis's range is still near 0 and its
+  // unbounded scale would throw the points (and the coverage) anywhere.
+  private fit(out: Float32Array, o: number, x: number, y: number, z: number): void {
+    const v = [x, y, z];
     const half = [0, 1, 2].map((i) => (this.max[i] - this.min[i]) / 2);
     const mean = (half[0] + half[1] + half[2]) / 3;
-    return [0, 1, 2].map((i) => (half[i] > 0 ? ((v[i] - (this.max[i] + this.min[i]) / 2) * mean) / half[i] : 0)) as V3;
+    for (let i = 0; i < 3; i++) {
+      const scale = half[i] > 0 ? Math.max(0.5, Math.min(2, mean / half[i])) : 1;
+      out[o + i] = (v[i] - (this.max[i] + this.min[i]) / 2) * scale;
+    }
+  }
+
+  // The points oldest first, corrected by the file or by the live fit; the
+  // covered cells are those of the corrected directions: a hard iron as big
+  // as the thesis's Table 5 (12 µT of a ~50 µT field) would bend the
+  // measured directions towards the offset.
+  private compute(): void {
+    const useFile = this.calibrated();
+    const first = this.count < kMagPoints ? 0 : this.head;
+    this.cells.fill(0);
+    let norms = 0;
+    for (let k = 0; k < this.count; k++) {
+      const j = 3 * ((first + k) % kMagPoints), o = 3 * k;
+      this.shownRaw[o] = this.raw[j]; this.shownRaw[o + 1] = this.raw[j + 1]; this.shownRaw[o + 2] = this.raw[j + 2];
+      if (useFile) { this.shownCal[o] = this.cal[j]; this.shownCal[o + 1] = this.cal[j + 1]; this.shownCal[o + 2] = this.cal[j + 2]; }
+      else this.fit(this.shownCal, o, this.raw[j], this.raw[j + 1], this.raw[j + 2]);
+      const c: V3 = [this.shownCal[o], this.shownCal[o + 1], this.shownCal[o + 2]];
+      norms += Math.hypot(c[0], c[1], c[2]);
+      this.cells[coverageCell(c)] = 1;
+    }
+    this.radiusUT = this.count ? norms / this.count : 0;
   }
 
   draw(): void {
+    if (!this.dirty) return;
+    this.dirty = false;
+    this.compute();
+    this.sphere.update(this.shownRaw, this.shownCal, this.count, this.radiusUT, this.cells);
+    const covered = this.coveredCells();
+    const host = this.sphere.canvas.parentElement;
+    if (host) {
+      host.dataset.coveredCells = String(covered);
+      host.dataset.points = String(this.count);
+      host.dataset.radiusUt = this.radiusUT.toFixed(2);
+    }
     const g = this.canvas.getContext("2d");
     if (!g) return;
     const W = this.canvas.width, H = this.canvas.height;
     g.fillStyle = "#fff"; g.fillRect(0, 0, W, H);
-    const useFile = this.calibrated();
-    const corrected = useFile ? this.cal : this.raw.map((v) => this.fitted(v));
+    const n = this.count;
     let r = 1;
-    for (const v of this.raw) r = Math.max(r, Math.abs(v[0]), Math.abs(v[1]));
-    for (const v of corrected) r = Math.max(r, Math.abs(v[0]), Math.abs(v[1]));
+    for (let k = 0; k < n; k++) {
+      r = Math.max(r, Math.abs(this.shownRaw[3 * k]), Math.abs(this.shownRaw[3 * k + 1]), Math.abs(this.shownCal[3 * k]), Math.abs(this.shownCal[3 * k + 1]));
+    }
     const s = (W / 2 - 20) / r;
     g.strokeStyle = "#ccc"; g.beginPath(); g.moveTo(W / 2, 0); g.lineTo(W / 2, H); g.moveTo(0, H / 2); g.lineTo(W, H / 2); g.stroke();
-    const dots = (pts: V3[], color: string) => {
+    const dots = (pts: Float32Array, color: string) => {
       g.fillStyle = color;
-      for (const v of pts) g.fillRect(W / 2 + v[0] * s - 1, H / 2 - v[1] * s - 1, 2, 2);
+      for (let k = 0; k < n; k++) g.fillRect(W / 2 + pts[3 * k] * s - 1, H / 2 - pts[3 * k + 1] * s - 1, 2, 2);
     };
-    dots(this.raw, "rgba(200,40,40,0.55)");
-    dots(corrected, "rgba(30,70,200,0.55)");
+    dots(this.shownRaw, "rgba(200,40,40,0.55)");
+    dots(this.shownCal, "rgba(30,70,200,0.55)");
     g.fillStyle = "#333"; g.font = "12px sans-serif";
     g.fillText("x (µT) →   y (µT) ↑", 8, H - 8);
     g.fillStyle = "rgba(200,40,40,1)"; g.fillText("measured", 8, 16);
-    g.fillStyle = "rgba(30,70,200,1)"; g.fillText(useFile ? "corrected (calibration file)" : "corrected (live min/max fit, the thesis's method)", 8, 32);
-    this.note.textContent = `${this.raw.length} samples · coverage ${(this.coverage() * 100).toFixed(0)} % of the sphere`;
-    this.drawCoverage();
+    g.fillStyle = "rgba(30,70,200,1)"; g.fillText(this.calibrated() ? "corrected (calibration file)" : "corrected (live min/max fit, the thesis's method)", 8, 32);
+    this.note.textContent = `coverage ${covered} of ${kCells} cells (${((covered / kCells) * 100).toFixed(0)} % of the sphere) · ` +
+      `${n} points shown (the last ${kMagPoints} at most) of ${this.total} · sphere radius ${this.radiusUT.toFixed(1)} µT`;
   }
-
-  private drawCoverage(): void {
-    const g = this.cover.getContext("2d");
-    if (!g) return;
-    const W = this.cover.width, H = this.cover.height;
-    g.fillStyle = "#fff"; g.fillRect(0, 0, W, H);
-    // 5 bands of equal area (equal steps in sin(elevation)) × 12 sectors of azimuth.
-    for (let b = 0; b < 5; b++) for (let a = 0; a < 12; a++) {
-      g.fillStyle = this.cells[b * 12 + a] ? "#3a8a4a" : "#e4e4e4";
-      g.fillRect(4 + (a * (W - 8)) / 12, 4 + ((4 - b) * (H - 8)) / 5, (W - 8) / 12 - 2, (H - 8) / 5 - 2);
-    }
-  }
-}
-
-function coverageCell(v: V3): number {
-  const n = Math.hypot(v[0], v[1], v[2]) || 1;
-  const band = Math.min(4, Math.floor(((v[2] / n + 1) / 2) * 5));
-  const az = Math.atan2(v[1], v[0]);
-  const sector = Math.min(11, Math.floor(((az + Math.PI) / (2 * Math.PI)) * 12));
-  return band * 12 + sector;
 }
 
 // ---- loop health --------------------------------------------------------------
@@ -312,7 +359,8 @@ function main(): void {
     angles: new Strip(el("chart-angles"), "angles", "°", ["tilt x", "tilt y", "heading", "fused roll", "fused pitch", "fused heading"],
       ["#d22", "#1a1", "#23d", "#f90", "#0aa", "#a0a"]),
   };
-  const mag = new MagView(el<HTMLCanvasElement>("magplot"), el<HTMLCanvasElement>("coverage"), el("mag-note"), () => state.hello?.calibrated ?? false);
+  const mag = new MagView(el<HTMLCanvasElement>("magplot"), el("magsphere"), el("mag-note"), () => state.hello?.calibrated ?? false);
+  el<HTMLButtonElement>("mag-reset").onclick = () => mag.reset();
   const status = el("status");
 
   const pauseButton = el<HTMLButtonElement>("pause");
@@ -361,7 +409,7 @@ function main(): void {
     seek.max = String(r.duration_s);
     if (!seeking) seek.value = String(r.position_s);
     el("position").textContent = `${r.position_s.toFixed(1)} / ${r.duration_s.toFixed(1)} s`;
-    if (previous && r.position_s < previous.position_s - 1e-6) for (const c of Object.values(charts)) c.trim(-Infinity);  // seeked back: start the charts again
+    if (previous && r.position_s < previous.position_s - 1e-6) { for (const c of Object.values(charts)) c.trim(-Infinity); mag.reset(); }  // seeked back: start the charts and the points again
   };
 
   const onMessage = (m: Message) => {
@@ -409,7 +457,7 @@ function main(): void {
 
   // For the browser tests and the curious (read-only use).
   (window as unknown as { imulabServe: object }).imulabServe = {
-    state, charts, view,
+    state, charts, view, mag,
     chartLastT: (name: keyof typeof charts) => { const t = charts[name].plot.data[0]; return t.length ? t[t.length - 1] : null; },
     send,
   };
