@@ -159,20 +159,24 @@ export class MagSphereView {
   // cell i is covered.
   update(raw: Float32Array, corrected: Float32Array, count: number, radiusUT: number, cells: Uint8Array): void {
     const r = radiusUT > 0 ? radiusUT : 1;
+    // The camera frames the sphere and the corrected points, and the measured
+    // ones out to 1.6 radii only: the live fit from a short arc has a sphere
+    // far smaller than the field (its centre sits near the arc), and framing
+    // the measured points then left the sphere a dot. The XY plot shows them all.
     let extent = 1;
-    const put = (p: THREE.Points, src: Float32Array) => {
+    const put = (p: THREE.Points, src: Float32Array, limit: number) => {
       const a = p.geometry.getAttribute("position") as THREE.BufferAttribute;
       const dst = a.array as Float32Array;
       for (let i = 0; i < count; i++) {
         const x = src[3 * i] / r, y = src[3 * i + 1] / r, z = src[3 * i + 2] / r;
         dst[3 * i] = x; dst[3 * i + 1] = z; dst[3 * i + 2] = -y;  // toThree, unrolled
-        extent = Math.max(extent, Math.hypot(x, y, z));
+        extent = Math.max(extent, Math.min(limit, Math.hypot(x, y, z)));
       }
       a.needsUpdate = true;
       p.geometry.setDrawRange(0, count);
     };
-    put(this.rawPoints, raw);
-    put(this.calPoints, corrected);
+    put(this.rawPoints, raw, 1.6);
+    put(this.calPoints, corrected, Infinity);
     cells.forEach((c, i) => { this.patches[i].material = c ? this.covered : this.missing; });
     this.fit(extent);
     this.dirty = true;

@@ -214,6 +214,8 @@ class MagView {
   private max: V3 = [-Infinity, -Infinity, -Infinity];
   private cells = new Uint8Array(kCells);
   private radiusUT = 0;
+  private spreadRaw = 0;
+  private spreadCal = 0;
   private sphere: MagSphereView;
   private dirty = true;
 
@@ -254,10 +256,14 @@ class MagView {
     }
   }
 
-  // The points oldest first, corrected by the file or by the live fit; the
-  // covered cells are those of the corrected directions: a hard iron as big
-  // as the thesis's Table 5 (12 µT of a ~50 µT field) would bend the
-  // measured directions towards the offset.
+  // The points oldest first, corrected by the file or by the live fit. The
+  // covered cells are the directions of the file's corrected points, or with
+  // no file of the measured ones: the live fit moves with every new extreme
+  // (from a short arc its centre sits near the arc and the directions from
+  // it scatter), so cells from it would light and go dark as the board
+  // turns; the measured directions are bent by the hard iron, by at most
+  // asin(12/45) ≈ 15° (Table 5's offset on the emulated site's field), half
+  // a sector.
   private compute(): void {
     const useFile = this.calibrated();
     const first = this.count < kMagPoints ? 0 : this.head;
@@ -270,9 +276,20 @@ class MagView {
       else this.fit(this.shownCal, o, this.raw[j], this.raw[j + 1], this.raw[j + 2]);
       const c: V3 = [this.shownCal[o], this.shownCal[o + 1], this.shownCal[o + 2]];
       norms += Math.hypot(c[0], c[1], c[2]);
-      this.cells[coverageCell(c)] = 1;
+      this.cells[coverageCell(useFile ? c : [this.raw[j], this.raw[j + 1], this.raw[j + 2]])] = 1;
     }
     this.radiusUT = this.count ? norms / this.count : 0;
+    // How far from a sphere each cloud is: the largest |norm − mean norm| / mean norm
+    // (corrected: ~0 after a good calibration; measured: the hard iron's share of the field).
+    const spread = (pts: Float32Array): number => {
+      let sum = 0, worst = 0;
+      for (let k = 0; k < this.count; k++) sum += Math.hypot(pts[3 * k], pts[3 * k + 1], pts[3 * k + 2]);
+      const mean = this.count ? sum / this.count : 0;
+      for (let k = 0; k < this.count; k++) worst = Math.max(worst, Math.abs(Math.hypot(pts[3 * k], pts[3 * k + 1], pts[3 * k + 2]) - mean));
+      return mean > 0 ? worst / mean : 0;
+    };
+    this.spreadRaw = spread(this.shownRaw);
+    this.spreadCal = spread(this.shownCal);
   }
 
   draw(): void {
@@ -285,7 +302,9 @@ class MagView {
     if (host) {
       host.dataset.coveredCells = String(covered);
       host.dataset.points = String(this.count);
-      host.dataset.radiusUt = this.radiusUT.toFixed(2);
+      host.dataset.radiusUt = this.radiusUT.toFixed(3);
+      host.dataset.spreadMeasured = this.spreadRaw.toFixed(4);
+      host.dataset.spreadCorrected = this.spreadCal.toFixed(4);
     }
     const g = this.canvas.getContext("2d");
     if (!g) return;
@@ -309,7 +328,8 @@ class MagView {
     g.fillStyle = "rgba(200,40,40,1)"; g.fillText("measured", 8, 16);
     g.fillStyle = "rgba(30,70,200,1)"; g.fillText(this.calibrated() ? "corrected (calibration file)" : "corrected (live min/max fit, the thesis's method)", 8, 32);
     this.note.textContent = `coverage ${covered} of ${kCells} cells (${((covered / kCells) * 100).toFixed(0)} % of the sphere) · ` +
-      `${n} points shown (the last ${kMagPoints} at most) of ${this.total} · sphere radius ${this.radiusUT.toFixed(1)} µT`;
+      `${n} points shown (the last ${kMagPoints} at most) of ${this.total} · sphere radius ${this.radiusUT.toFixed(1)} µT · ` +
+      `norms within ±${(this.spreadCal * 100).toFixed(1)} % corrected, ±${(this.spreadRaw * 100).toFixed(1)} % measured`;
   }
 }
 
