@@ -48,6 +48,27 @@ try {
   // Table 5's hard iron (12 µT) makes the measured norm change with the direction.
   check(s2.measured > 3 * s2.corrected && s2.measured > 0.03, `measured points as round as the corrected: ±${(s2.measured * 100).toFixed(2)} %`);
   check(s2.points > s1.points && s2.cells > s1.cells, `coverage did not rise: ${s1.cells} -> ${s2.cells} cells, ${s1.points} -> ${s2.points} points`);
+  // Each drawn patch is where its cell is: the middle vertex of patch i, taken back from
+  // three.js (x, y, z) to the board's (x, −z, y), falls in cell i by the page's own rule, and the
+  // patches drawn green are exactly the covered cells counted.
+  const patches = await page.evaluate(() => {
+    const v = window.imulabServe.mag.sphere.patches;
+    const out = [];
+    for (const m of v) {
+      const a = m.geometry.getAttribute("position");
+      const k = Math.floor(a.count / 2);
+      const x = a.getX(k), y = a.getY(k), z = a.getZ(k);
+      const b = [x, -z, y], n = Math.hypot(...b);
+      const band = Math.min(4, Math.floor(((b[2] / n + 1) / 2) * 5));
+      const sector = Math.min(11, Math.floor(((Math.atan2(b[1], b[0]) + Math.PI) / (2 * Math.PI)) * 12));
+      out.push({ cell: band * 12 + sector, green: m.material === window.imulabServe.mag.sphere.covered });
+    }
+    return out;
+  });
+  check(patches.length === 60 && patches.every((p, i) => p.cell === i), `patches out of place: ${JSON.stringify(patches.map((p) => p.cell))}`);
+  const green = patches.filter((p) => p.green).length;
+  const sNow = await sphere();
+  check(Math.abs(green - sNow.cells) <= 1, `${green} patches green, ${sNow.cells} cells counted`);  // ±1: a draw between the reads
   const px = await boardPixels(page, "#magsphere canvas", [0xf4, 0xf6, 0xf8]);
   check(px.nonBackground > 0.05, `sphere canvas nearly blank: ${(px.nonBackground * 100).toFixed(1)} %`);
   await page.locator("section.mag").screenshot({ path: path.join(outDir, "serve_sphere.png") });
