@@ -200,7 +200,9 @@ Result<Analysis> analyse_fusion(const Loaded& rec, Context& ctx) {
       "The thesis proposed, but never built, a filter that fuses the three sensors (SPEC §4.9). Here every filter "
       "of the product runs over the same recording (each chip at its own rate: gyroscope 125 Hz, accelerometer "
       "100 Hz, magnetometer 15 Hz; our calibration from experiment 1 applied to the accelerometer and the "
-      "magnetometer; the gyroscope's bias from the first 11 still seconds), and its orientation is compared with the rig's truth: the total angle between the two, "
+      "magnetometer; the gyroscope's bias from the first 11 still seconds) through the product's one processing "
+      "path (imulab run --fusion NAME: the filter at the gyroscope's rate, the latest accelerometer and field "
+      "held), and its orientation is compared with the rig's truth: the total angle between the two, "
       "the tilt error (the angle between the estimated and true vertical) and the heading error (the filters' magnetic north turned to true north by the WMM declination). The first 15 s "
       "(convergence) are left out."});
   const auto motion = rec.plan.motion();
@@ -232,33 +234,30 @@ Result<Analysis> analyse_fusion(const Loaded& rec, Context& ctx) {
   }
   const Quat to_true_north(Eigen::AngleAxisd(-units::deg_to_rad(declination_deg(rec)), Vec3::UnitZ()));
   json res = json::object();
+  // Every filter through the product's one processing path (src/processing:
+  // calibration applied, the filter clocked by the gyroscope with the latest
+  // accelerometer and field held), as `imulab run --fusion NAME` runs it.
+  processing::Options options;
+  options.gyro_period_s = period;
+  options.calibration = ctx.ours;
+  calib::GyroBiasModel still_bias;
+  still_bias.method = "rest-average (the first still 1-12 s of this recording)";
+  still_bias.bias_rad_s = gyro_bias;
+  options.calibration.gyro = still_bias;
   for (const auto& name : fusion::filter_names()) {
-    IMULAB_TRY_ASSIGN(auto filter, fusion::make_filter(name, period));
-    std::optional<Vec3> acc;
-    std::optional<Vec3> mag;
+    options.fusion_filter = name;
     double sq = 0, mx = 0, sqt = 0, mxt = 0, sqh = 0, mxh = 0;
     size_t n = 0, k = 0;
     report::Series s{name, {}, {}, {}, {}, report::SeriesStyle::Line};
-    for (const auto& x : rec.samples) {
-      if (x.sensor == SensorId::Accel) {
-        acc = ctx.ours.accel ? ctx.ours.accel->apply(x.sample.value) : x.sample.value;
-        continue;
-      }
-      if (x.sensor == SensorId::Mag) {
-        if (x.sample.flags & devices::kOverflow) continue;
-        mag = ctx.ours.mag ? ctx.ours.mag->apply(x.sample.value) : x.sample.value;
-        continue;
-      }
-      if (!acc) continue;
-      fusion::ImuSample in{x.sample.value - gyro_bias, *acc, mag};
-      mag.reset();  // each magnetometer sample used once (a 6D update otherwise)
-      fusion::Estimate e = filter->update(in);
+    IMULAB_TRY(feed(rec.samples, options, [&](const record::SampleRecord& x, const processing::Estimate& est) {
+      if (x.sensor != SensorId::Gyro || !est.fused) return;
+      fusion::Estimate e = *est.fused;
       // The filters' north is the field's (magnetic); the rig's is true north:
       // heading_true = heading_magnetic + declination (east positive), a turn
       // about up by −declination.
       e.earth_from_sensor = (to_true_north * e.earth_from_sensor).normalized();
       const double ts = to_seconds(x.sample.t);
-      if (ts < 15.0) continue;
+      if (ts < 15.0) return;
       const Quat truth = motion->at(x.sample.t).orientation;
       const double total = angle_between_deg(e.earth_from_sensor, truth);
       const Vec3 up_e = e.earth_from_sensor.conjugate() * Vec3::UnitZ();
@@ -276,7 +275,7 @@ Result<Analysis> analyse_fusion(const Loaded& rec, Context& ctx) {
         s.x.push_back(ts);
         s.y.push_back(total);
       }
-    }
+    }));
     if (n == 0) return make_error(ErrorKind::InvalidArgument, "fusion: no gyroscope samples after convergence");
     const double rms = std::sqrt(sq / n), rmst = std::sqrt(sqt / n), rmsh = std::sqrt(sqh / n);
     t.rows.push_back({txt(name), num(rms, 3), num(mx, 3), num(rmst, 3), num(mxt, 3), num(rmsh, 3), num(mxh, 3),
