@@ -125,7 +125,12 @@ TEST(ServeLive, FramesCarryTheProcessingAndTheFusionFollowsTheTruth) {
   EXPECT_GT(compared, 80);
   EXPECT_LT(worst, 3.0) << "the EKF on ideal sensors, 1 s after the start";
   // An accelerometer value is in SI: |a| = the site's g (the tumble has no linear acceleration; ideal chip: 4 mg LSB).
-  const auto& a = frames.back()["accel"].back();
+  // The last accelerometer sample streamed (the final frame, sent at stop, may carry none).
+  const json* last_accel = nullptr;
+  for (const auto& f : frames)
+    if (!f["accel"].empty()) last_accel = &f["accel"].back();
+  ASSERT_NE(last_accel, nullptr);
+  const json& a = *last_accel;
   EXPECT_NEAR(std::hypot(a[1].get<double>(), a[2].get<double>(), a[3].get<double>()), emulated.physics().gravity_mps2(), 0.05);
 
   const auto health = published.of("health");
