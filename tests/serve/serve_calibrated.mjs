@@ -11,7 +11,7 @@ import fs from "node:fs";
 import path from "node:path";
 import { spawnSync } from "node:child_process";
 import { launchChromium } from "../web/chromium.mjs";
-import { startServe, stopServe, boardPixels, openPage, sleep } from "./serve_helpers.mjs";
+import { startServe, stopServe, boardPixels, openPage, sleep, coverageRisesAbove } from "./serve_helpers.mjs";
 
 const [imulab, outDir] = process.argv.slice(2);
 const failures = [];
@@ -40,6 +40,7 @@ try {
   await page.waitForFunction(() => Number(document.querySelector("#magsphere").dataset.points) >= 1, null, { timeout: 10000, polling: 50 });
   const s1 = await sphere();
   await sleep(8000);
+  const rose = await coverageRisesAbove(page, s1.cells);
   const s2 = await sphere();
   console.log(`calibrated: ${JSON.stringify(s1)} -> ${JSON.stringify(s2)}, expected field ${expected} µT`);
   // The file's fit left 0.2 % residuals; the HMC5883L's noise is ~0.1 µT of 45.
@@ -47,7 +48,7 @@ try {
   check(s2.corrected < 0.02, `corrected points off the sphere by up to ${(s2.corrected * 100).toFixed(2)} %`);
   // Table 5's hard iron (12 µT) makes the measured norm change with the direction.
   check(s2.measured > 3 * s2.corrected && s2.measured > 0.03, `measured points as round as the corrected: ±${(s2.measured * 100).toFixed(2)} %`);
-  check(s2.points > s1.points && s2.cells > s1.cells, `coverage did not rise: ${s1.cells} -> ${s2.cells} cells, ${s1.points} -> ${s2.points} points`);
+  check(rose && s2.points > s1.points && s2.cells > s1.cells, `coverage did not rise: ${s1.cells} -> ${s2.cells} cells, ${s1.points} -> ${s2.points} points`);
   // Each drawn patch is where its cell is: the middle vertex of patch i, taken back from
   // three.js (x, y, z) to the board's (x, −z, y), falls in cell i by the page's own rule, and the
   // patches drawn green are exactly the covered cells counted.

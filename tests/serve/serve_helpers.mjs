@@ -80,3 +80,17 @@ export async function openPage(browser, url, failures) {
 }
 
 export const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+// Waits until the magnetometer sphere covers more than `cells` cells, up to
+// `timeoutMs`; true when it did. The tumble reaches a new cell after some
+// seconds of emulated time, and on a loaded machine the page may see them
+// late: a fixed sleep before comparing was flaky (CI, stop 12: 4 -> 4 cells).
+export async function coverageRisesAbove(page, cells, timeoutMs = 40000) {
+  try {
+    await page.waitForFunction((n) => Number(document.querySelector("#magsphere").dataset.coveredCells) > n, cells,
+                               { timeout: timeoutMs, polling: 200 });
+    return true;
+  } catch {
+    return false;
+  }
+}

@@ -7,7 +7,7 @@
 //   node serve_page.mjs IMULAB BINARY_DIR
 import path from "node:path";
 import { launchChromium, canvasIsDrawn } from "../web/chromium.mjs";
-import { startServe, stopServe, boardPixels, gridDifference, quaternionAngleDeg, openPage, sleep } from "./serve_helpers.mjs";
+import { startServe, stopServe, boardPixels, gridDifference, quaternionAngleDeg, openPage, sleep, coverageRisesAbove } from "./serve_helpers.mjs";
 
 const [imulab, outDir] = process.argv.slice(2);
 const failures = [];
@@ -98,10 +98,12 @@ try {
   await sleep(500);
   check((await page.evaluate(() => window.imulabServe.state.frames)) > g1 + 10, "the stream stopped after a refused message");
 
-  // By now the board has tumbled several seconds more: more points, more covered cells.
+  // By now the board has tumbled several seconds more: more points, and (waited for, since
+  // a loaded machine delivers the tumble's seconds late) more covered cells.
+  const rose = await coverageRisesAbove(page, s1.cells);
   const s2 = await sphere();
   check(s2.points > s1.points, `no new magnetometer points: ${s1.points} -> ${s2.points}`);
-  check(s2.cells > s1.cells, `coverage did not rise as the board tumbled: ${s1.cells} -> ${s2.cells} cells (${s1.points} -> ${s2.points} points)`);
+  check(rose && s2.cells > s1.cells, `coverage did not rise as the board tumbled: ${s1.cells} -> ${s2.cells} cells (${s1.points} -> ${s2.points} points)`);
   check(s2.cells < 60 && new RegExp(`coverage ${s2.cells} of 60 cells`).test(s2.note), `coverage note: ${s2.note}`);
   const sp2 = await boardPixels(page, "#magsphere canvas", [0xf4, 0xf6, 0xf8]);
   check(gridDifference(sp, sp2) > 0.005, `the sphere view did not change as cells were covered`);
