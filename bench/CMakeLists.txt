@@ -23,6 +23,14 @@ target_link_libraries(bench_fusion_instructions PRIVATE imulab_fusion)
 add_executable(bench_serve_latency bench_serve_latency.cpp)
 target_link_libraries(bench_serve_latency PRIVATE imulab_serve imulab_sim imulab_probe imulab_stick nlohmann_json::nlohmann_json)
 target_include_directories(bench_serve_latency PRIVATE ${PROJECT_SOURCE_DIR})
+# ... and to the browser: the page in headless Chromium with a C++ client as the
+# baseline, the same run (`ninja bench_serve_browser`: 20 s; run the script
+# itself for --seconds).
+add_custom_target(bench_serve_browser
+  COMMAND ${CMAKE_COMMAND} -E env IMULAB_WEB_NODE_MODULES=${IMULAB_WEB_NODE_MODULES}
+          ${IMULAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/bench_serve_browser.mjs $<TARGET_FILE:imulab> $<TARGET_FILE:bench_serve_latency>
+  DEPENDS imulab bench_serve_latency
+  USES_TERMINAL VERBATIM)
 
 # imulab study: the default and quick studies and a --from re-analysis,
 # against one experiment, in the same run (src/study).

@@ -13,8 +13,16 @@
 // a ping message to the same server (what the transport alone costs), so
 // the ratio says how much the frame schedule and the processing add.
 //   bench_serve_latency [--seconds 20] [--clients 1]
+//
+// With --connect PORT it starts nothing and is one client of a running
+// `imulab serve` instead: the C++ baseline of bench_serve_browser.mjs, in the
+// same run as the browser. Its clock is then the wall clock mapped as the
+// page maps it (hello's realtime_offset_s, PROTOCOL.md): latency =
+// CLOCK_REALTIME at receipt − (t_s + offset). It prints one JSON line.
+//   bench_serve_latency --connect PORT [--seconds 20]
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -43,15 +51,59 @@ double percentile(std::vector<double> v, double p) {
   return v[i];
 }
 
+json summary(const std::vector<double>& v) {
+  return {{"n", v.size()},
+          {"p50_ms", percentile(v, 50)},
+          {"p90_ms", percentile(v, 90)},
+          {"p99_ms", percentile(v, 99)},
+          {"max_ms", percentile(v, 100)}};
+}
+
+// One client of a running server for `seconds`, on the wall clock.
+int connect_mode(uint16_t port, double seconds) {
+  const auto wall_s = [] {
+    return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  };
+  try {
+    serve::testing::WsClient c(port);
+    const json hello = json::parse(c.read());
+    if (!hello.contains("realtime_offset_s") || !hello["realtime_offset_s"].is_number()) {
+      std::fprintf(stderr, "bench_serve_latency: the hello has no realtime_offset_s (a replay, or an older server)\n");
+      return 2;
+    }
+    const double offset_s = hello["realtime_offset_s"].get<double>();
+    std::vector<double> accel_ms, gyro_ms;
+    const double end = wall_s() + seconds;
+    while (wall_s() < end) {
+      const std::string text = c.read();
+      const double now_s = wall_s();
+      const json f = json::parse(text);
+      if (f["type"] != "frame") continue;
+      for (const auto& s : f["accel"]) accel_ms.push_back((now_s - (s[0].get<double>() + offset_s)) * 1e3);
+      for (const auto& s : f["gyro"]) gyro_ms.push_back((now_s - (s[0].get<double>() + offset_s)) * 1e3);
+    }
+    c.close();
+    const json out = {{"client", "c++ beast"}, {"seconds", seconds}, {"accel", summary(accel_ms)}, {"gyro", summary(gyro_ms)}};
+    std::printf("%s\n", out.dump().c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_serve_latency: client of port %u: %s\n", static_cast<unsigned>(port), e.what());
+    return 3;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   double seconds = 20.0;
   int clients = 1;
+  int connect_port = -1;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::strcmp(argv[i], "--seconds") == 0) seconds = std::atof(argv[i + 1]);
     else if (std::strcmp(argv[i], "--clients") == 0) clients = std::atoi(argv[i + 1]);
+    else if (std::strcmp(argv[i], "--connect") == 0) connect_port = std::atoi(argv[i + 1]);
   }
+  if (connect_port > 0 && connect_port < 65536) return connect_mode(static_cast<uint16_t>(connect_port), seconds);
   MonotonicClock clock = MonotonicClock::since_now();
   sim::StickConfig sc;
   sim::EmulatedStick emulated(sc, clock);

@@ -127,9 +127,10 @@ int run_live_serve(const ServeOptions& o) {
 
   auto signals = runtime::ScopedStopSignals::install();
   if (!signals) return report_failure("serve", signals.error());
-  Clock& clock = s.clock();
+  Clock& clock = s.clock();  // real time (bus.realtime): its offset to CLOCK_REALTIME is meaningful
   serve::Handlers handlers;
-  handlers.hello = [info] { return serve::hello_json(info); };
+  // The offset read at each connection, so the page maps t_s to its own clock (PROTOCOL.md).
+  handlers.hello = [info, &clock] { return serve::hello_json(info, serve::realtime_offset_s(clock)); };
   handlers.on_message = [&clock](std::string_view text) { return answer(text, nullptr, clock); };
   auto server = start_server(o, std::move(handlers));
   if (!server) return report_failure("serve", server.error());

@@ -1,6 +1,7 @@
 #include "serve/protocol.hpp"
 
 #include <cmath>
+#include <ctime>
 #include <nlohmann/json.hpp>
 
 namespace imulab::serve {
@@ -31,7 +32,22 @@ Error bad(std::string why) { return make_error(ErrorKind::InvalidArgument, "mess
 
 }  // namespace
 
-std::string hello_json(const StreamInfo& info) {
+double realtime_offset_s(const Clock& clock) {
+  const auto realtime_ns = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return int64_t(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+  };
+  const int64_t before = realtime_ns();
+  const int64_t t = clock.now().count();
+  const int64_t after = realtime_ns();
+  // Integer nanoseconds until the difference is taken; the offset as a
+  // double (≈ 1.8e9 s) then keeps 0.24 µs, far below any latency measured.
+  const int64_t offset_ns = before + (after - before) / 2 - t;
+  return static_cast<double>(offset_ns) * 1e-9;
+}
+
+std::string hello_json(const StreamInfo& info, std::optional<double> realtime_offset_s) {
   json j = base("hello");
   j["source"] = info.source;
   j["description"] = info.description;
@@ -44,6 +60,7 @@ std::string hello_json(const StreamInfo& info) {
     if (info.sensors[devices::sensor_index(s)]) sensors.push_back(devices::sensor_name(s));
   j["sensors"] = sensors;
   j["replay"] = info.replay_duration_s ? json{{"duration_s", *info.replay_duration_s}} : json(nullptr);
+  j["realtime_offset_s"] = opt(realtime_offset_s);
   j["units"] = {{"t", "s"}, {"accel", "m/s^2"}, {"mag", "uT"}, {"gyro", "rad/s"}, {"angles", "deg"}};
   return dump(j);
 }

@@ -30,7 +30,19 @@ struct StreamInfo {
   std::array<bool, devices::kSensorCount> sensors{};  // present, by sensor_index
   std::optional<double> replay_duration_s;            // replay only
 };
-std::string hello_json(const StreamInfo& info);
+// `realtime_offset_s`: CLOCK_REALTIME − the stream's clock, in seconds, when
+// the hello is made (realtime_offset_s() below), so a client on the same
+// machine maps a sample's t_s to the wall clock: t_s + offset. A browser's
+// performance.timeOrigin + performance.now() is that wall clock, so the page
+// measures sample-to-browser latency (PROTOCOL.md, bench/README.md).
+// nullopt (a replay: its times are the recording's) writes null.
+std::string hello_json(const StreamInfo& info, std::optional<double> realtime_offset_s = std::nullopt);
+
+// CLOCK_REALTIME − clock.now() in seconds: the realtime clock read just
+// before and just after `clock`, their midpoint taken (the error is half the
+// bracket, ~100 ns). Meaningful for a clock that runs in real time (a
+// MonotonicClock, as `imulab serve` uses live), not for a VirtualClock.
+double realtime_offset_s(const Clock& clock);
 
 // Per-sensor health as the processing thread sees the samples.
 struct SensorHealth {

@@ -6,7 +6,7 @@ imulab_add_test(test_serve SOURCES test_server.cpp test_stream.cpp
                 LABELS unit)
 target_include_directories(test_serve PRIVATE ${PROJECT_SOURCE_DIR})
 
-foreach(t serve_page serve_replay serve_calibrated)
+foreach(t serve_page serve_replay serve_calibrated serve_latency)
   add_test(NAME serve.e2e.${t}
            COMMAND ${IMULAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/${t}.mjs $<TARGET_FILE:imulab> ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(serve.e2e.${t} PROPERTIES LABELS "e2e;browser" TIMEOUT 120

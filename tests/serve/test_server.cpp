@@ -132,6 +132,33 @@ TEST(ServeProtocol, ClientMessagesAreChecked) {
   EXPECT_EQ(seek->value, 2.5);
 }
 
+// The clock mapping a page uses for its latency (PROTOCOL.md `hello`):
+// realtime_offset_s = CLOCK_REALTIME − the stream's clock. Truth: a
+// VirtualClock held at a known time (the offset is then the wall clock
+// minus that time, which std::chrono::system_clock reads independently),
+// and a MonotonicClock started now (t_s + offset is the wall clock now).
+TEST(ServeProtocol, HelloMapsTheStreamClockToTheWallClock) {
+  const auto wall_s = [] {
+    return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  };
+  VirtualClock virtual_clock(from_seconds(1000.0));
+  EXPECT_NEAR(realtime_offset_s(virtual_clock), wall_s() - 1000.0, 1e-3);
+  virtual_clock.set(from_seconds(3.5e6));
+  EXPECT_NEAR(realtime_offset_s(virtual_clock), wall_s() - 3.5e6, 1e-3);
+
+  MonotonicClock live = MonotonicClock::since_now();
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  const double offset = realtime_offset_s(live);
+  const double t_s = to_seconds(live.now());
+  EXPECT_GT(t_s, 0.029);
+  EXPECT_NEAR(t_s + offset, wall_s(), 1e-3);
+
+  const json with = json::parse(hello_json({}, offset));
+  ASSERT_TRUE(with["realtime_offset_s"].is_number());
+  EXPECT_NEAR(with["realtime_offset_s"].get<double>(), offset, 1e-6);  // written to the microsecond
+  EXPECT_TRUE(json::parse(hello_json({}))["realtime_offset_s"].is_null());  // a replay: no mapping
+}
+
 TEST(ServeServer, ABadMessageGetsAnErrorAndTheConnectionGoesOn) {
   Handlers h;
   h.on_message = [](std::string_view text) -> std::optional<std::string> {

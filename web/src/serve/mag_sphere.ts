@@ -6,6 +6,7 @@
 // missing (the picture PJRC's MotionCal gives; the thesis's Figs. 8-9 are
 // its XY projection, kept beside it in serve.ts).
 import * as THREE from "three";
+import { ThreeView, label } from "./three_view";
 
 export type V3 = [number, number, number];
 
@@ -52,22 +53,10 @@ function cellGeometry(band: number, sector: number): THREE.BufferGeometry {
   return g;
 }
 
-function label(text: string, color: string): THREE.Sprite {
-  const c = document.createElement("canvas");
-  c.width = 64; c.height = 64;
-  const g = c.getContext("2d");
-  if (g) { g.fillStyle = color; g.font = "bold 44px sans-serif"; g.textAlign = "center"; g.textBaseline = "middle"; g.fillText(text, 32, 34); }
-  const s = new THREE.Sprite(new THREE.SpriteMaterial({ map: new THREE.CanvasTexture(c), depthTest: false }));
-  s.scale.set(0.22, 0.22, 0.22);
-  return s;
-}
-
 export const kSphereBackground = 0xf4f6f8;
 
 export class MagSphereView {
-  private renderer: THREE.WebGLRenderer;
-  private scene = new THREE.Scene();
-  private camera = new THREE.PerspectiveCamera(35, 1, 0.05, 100);
+  private view: ThreeView;
   private world = new THREE.Group();  // turned by dragging
   private patches: THREE.Mesh[] = [];
   private covered = new THREE.MeshBasicMaterial({ color: 0x2f9a4a, transparent: true, opacity: 0.55, side: THREE.DoubleSide, depthWrite: false });
@@ -76,16 +65,11 @@ export class MagSphereView {
   private calPoints: THREE.Points;
   private yaw = 0;
   private pitch = 0;
-  private dirty = true;
-  private lastRender = 0;
 
   // `capacity`: the most points either cloud will hold (the ring buffer's size).
-  constructor(private host: HTMLElement, capacity: number) {
-    // preserveDrawingBuffer: the browser tests read the pixels back.
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    this.renderer.setPixelRatio(window.devicePixelRatio || 1);
-    host.appendChild(this.renderer.domElement);
-    this.scene.background = new THREE.Color(kSphereBackground);
+  constructor(host: HTMLElement, capacity: number) {
+    // At most 10 renders a second: SwiftShader (the tests' WebGL) renders on the CPU.
+    this.view = new ThreeView(host, { background: kSphereBackground, fov: 35, near: 0.05, far: 100, minFrameIntervalMs: 100 });
     for (let b = 0; b < kBands; b++) for (let s = 0; s < kSectors; s++) {
       const m = new THREE.Mesh(cellGeometry(b, s), this.missing);
       this.patches.push(m);
@@ -98,7 +82,7 @@ export class MagSphereView {
       const d = toThree(v[0], v[1], v[2]);
       const line = new THREE.BufferGeometry().setFromPoints([d.clone().multiplyScalar(-1.25), d.clone().multiplyScalar(1.25)]);
       this.world.add(new THREE.Line(line, new THREE.LineBasicMaterial({ color })));
-      const l = label(name, css);
+      const l = label(name, css, 44, 0.22);
       l.position.copy(d.clone().multiplyScalar(1.38));
       this.world.add(l);
     }
@@ -113,11 +97,11 @@ export class MagSphereView {
     };
     this.rawPoints = cloud(0xc82828);
     this.calPoints = cloud(0x1e46c8);
-    this.scene.add(this.world);
+    this.view.scene.add(this.world);
 
     // Drag to turn the view (the back of the sphere is otherwise hidden).
     let drag: { x: number; y: number } | null = null;
-    const c = this.renderer.domElement;
+    const c = this.view.canvas;
     c.addEventListener("pointerdown", (e) => { drag = { x: e.clientX, y: e.clientY }; c.setPointerCapture(e.pointerId); });
     c.addEventListener("pointerup", () => { drag = null; });
     c.addEventListener("pointermove", (e) => {
@@ -126,32 +110,17 @@ export class MagSphereView {
       this.pitch = Math.max(-1.5, Math.min(1.5, this.pitch + (e.clientY - drag.y) * 0.01));
       drag = { x: e.clientX, y: e.clientY };
       this.world.rotation.set(this.pitch, this.yaw, 0, "XYZ");
-      this.dirty = true;
+      this.view.invalidate();
     });
-    new ResizeObserver(() => this.resize()).observe(host);
-    this.resize();
     this.fit(1.3);
-    // At most 10 renders a second: SwiftShader (the tests' WebGL) renders on the CPU.
-    const loop = (now: number) => {
-      if (this.dirty && now - this.lastRender > 100) { this.renderer.render(this.scene, this.camera); this.dirty = false; this.lastRender = now; }
-      requestAnimationFrame(loop);
-    };
-    requestAnimationFrame(loop);
-  }
-
-  private resize(): void {
-    const w = Math.max(this.host.clientWidth, 100), h = Math.max(this.host.clientHeight, 100);
-    this.renderer.setSize(w, h);
-    this.camera.aspect = w / h;
-    this.camera.updateProjectionMatrix();
-    this.dirty = true;
   }
 
   // The camera far enough to see points out to `extent` sphere radii.
   private fit(extent: number): void {
-    const d = (Math.max(extent, 1.3) * 1.15) / Math.sin((this.camera.fov * Math.PI) / 360);
-    this.camera.position.copy(new THREE.Vector3(2.6, 2.2, 3.4).normalize().multiplyScalar(d));  // as the board view
-    this.camera.lookAt(0, 0, 0);
+    const camera = this.view.camera;
+    const d = (Math.max(extent, 1.3) * 1.15) / Math.sin((camera.fov * Math.PI) / 360);
+    camera.position.copy(new THREE.Vector3(2.6, 2.2, 3.4).normalize().multiplyScalar(d));  // as the board view
+    camera.lookAt(0, 0, 0);
   }
 
   // `raw`, `corrected`: `count` points in µT, x y z packed; `radiusUT`: the
@@ -179,8 +148,8 @@ export class MagSphereView {
     put(this.calPoints, corrected, Infinity);
     cells.forEach((c, i) => { this.patches[i].material = c ? this.covered : this.missing; });
     this.fit(extent);
-    this.dirty = true;
+    this.view.invalidate();
   }
 
-  get canvas(): HTMLCanvasElement { return this.renderer.domElement; }
+  get canvas(): HTMLCanvasElement { return this.view.canvas; }
 }

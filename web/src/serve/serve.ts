@@ -5,6 +5,7 @@
 import * as THREE from "three";
 import uPlot from "uplot";
 import { MagSphereView, coverageCell, kCells } from "./mag_sphere";
+import { ThreeView, label } from "./three_view";
 
 // ---- the messages (src/serve/PROTOCOL.md) --------------------------------
 type V3 = [number, number, number];
@@ -12,6 +13,7 @@ interface Hello {
   type: "hello"; version: number; source: string; description: string; method: string;
   filter: string | null; calibrated: boolean; frame_period_s: number; sensors: string[];
   replay: { duration_s: number } | null;
+  realtime_offset_s?: number | null;  // CLOCK_REALTIME − the stream's clock at connect (absent from older servers)
 }
 interface Angles {
   method: string; tilt_x_deg: number | null; tilt_y_deg: number | null; heading_deg: number | null;
@@ -61,42 +63,25 @@ function threeQuaternion(q: [number, number, number, number]): THREE.Quaternion 
 }
 const boardAxis = (v: V3): THREE.Vector3 => new THREE.Vector3(v[0], v[2], -v[1]);  // M applied to board axes
 
-function label(text: string, color: string): THREE.Sprite {
-  const c = document.createElement("canvas");
-  c.width = 64; c.height = 64;
-  const g = c.getContext("2d");
-  if (g) { g.fillStyle = color; g.font = "bold 48px sans-serif"; g.textAlign = "center"; g.textBaseline = "middle"; g.fillText(text, 32, 34); }
-  const s = new THREE.Sprite(new THREE.SpriteMaterial({ map: new THREE.CanvasTexture(c), depthTest: false }));
-  s.scale.set(0.35, 0.35, 0.35);
-  return s;
-}
-
 class BoardView {
-  private renderer: THREE.WebGLRenderer;
-  private scene = new THREE.Scene();
-  private camera: THREE.PerspectiveCamera;
+  private view: ThreeView;
   readonly board = new THREE.Group();
-  private dirty = true;
 
-  constructor(private host: HTMLElement) {
-    // preserveDrawingBuffer: the browser tests read the pixels back.
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    this.renderer.setPixelRatio(window.devicePixelRatio || 1);
-    host.appendChild(this.renderer.domElement);
-    this.scene.background = new THREE.Color(0xeef1f4);
-    this.camera = new THREE.PerspectiveCamera(40, 1, 0.1, 100);
-    this.camera.position.set(2.6, 2.2, 3.4);  // from the south-east, above
-    this.camera.lookAt(0, 0, 0);
-    this.scene.add(new THREE.AmbientLight(0xffffff, 0.6));
+  constructor(host: HTMLElement) {
+    this.view = new ThreeView(host, { background: 0xeef1f4, fov: 40, near: 0.1, far: 100 });
+    const scene = this.view.scene, camera = this.view.camera;
+    camera.position.set(2.6, 2.2, 3.4);  // from the south-east, above
+    camera.lookAt(0, 0, 0);
+    scene.add(new THREE.AmbientLight(0xffffff, 0.6));
     const sun = new THREE.DirectionalLight(0xffffff, 1.6);
     sun.position.set(3, 6, 4);
-    this.scene.add(sun);
+    scene.add(sun);
     const grid = new THREE.GridHelper(4, 8, 0x9aa4ae, 0xc8ced4);
     grid.position.y = -0.9;
-    this.scene.add(grid);
-    const north = label("N", "#555");
+    scene.add(grid);
+    const north = label("N", "#555", 48, 0.35);
     north.position.set(0, -0.85, -2.1);  // ENU north → three −z
-    this.scene.add(north);
+    scene.add(north);
 
     // The SEN-10724 is a 35 × 10 mm red board with the three chips in a row
     // along x; drawn 3.5 × 1 units, 0.1 thick.
@@ -115,31 +100,19 @@ class BoardView {
       const dir = boardAxis(v);
       const length = name === "x" ? 2.3 : 1.3;
       this.board.add(new THREE.ArrowHelper(dir, new THREE.Vector3(0, 0.06, 0), length, color, 0.22, 0.12));
-      const l = label(name, css);
+      const l = label(name, css, 48, 0.35);
       l.position.copy(dir.clone().multiplyScalar(length + 0.2)).add(new THREE.Vector3(0, 0.06, 0));
       this.board.add(l);
     }
-    this.scene.add(this.board);
-    new ResizeObserver(() => this.resize()).observe(host);
-    this.resize();
-    const loop = () => { if (this.dirty) { this.renderer.render(this.scene, this.camera); this.dirty = false; } requestAnimationFrame(loop); };
-    requestAnimationFrame(loop);
-  }
-
-  private resize(): void {
-    const w = Math.max(this.host.clientWidth, 100), h = Math.max(this.host.clientHeight, 100);
-    this.renderer.setSize(w, h);
-    this.camera.aspect = w / h;
-    this.camera.updateProjectionMatrix();
-    this.dirty = true;
+    scene.add(this.board);
   }
 
   setOrientation(q: [number, number, number, number]): void {
     this.board.quaternion.copy(threeQuaternion(q));
-    this.dirty = true;
+    this.view.invalidate();
   }
 
-  get canvas(): HTMLCanvasElement { return this.renderer.domElement; }
+  get canvas(): HTMLCanvasElement { return this.view.canvas; }
 }
 
 // Roll, pitch, heading of the fused orientation in the README's convention
@@ -363,6 +336,74 @@ function healthTable(table: HTMLTableElement, h: Health): void {
   table.innerHTML = rows.join("");
 }
 
+// ---- sample-to-browser latency (issue 7; bench/bench_serve_browser.mjs) ------------
+// The server stamps every sample with its acquisition clock (CLOCK_MONOTONIC
+// since the stick started) and says in `hello` how that clock maps to
+// CLOCK_REALTIME (realtime_offset_s, PROTOCOL.md). On the same machine the
+// browser's performance.timeOrigin (the wall clock when the page started) +
+// performance.now() (monotonic since) is that wall clock, so a sample's
+// latency is the browser's time minus t_s + offset. Measured per
+// accelerometer and gyroscope sample at two points: when its frame's message
+// event starts (before the JSON parse), and at the end of the next
+// requestAnimationFrame callback that drew (the board's WebGL and the charts'
+// draw calls issued; the compositor's presentation, up to a vsync later, is
+// not seen by a page). A fixed ring: nothing grows, a few operations a sample.
+const wallNowS = (): number => (performance.timeOrigin + performance.now()) / 1000;
+const kLatencyCapacity = 1 << 15;  // 5 min of the 100 Hz accelerometer and 125 Hz gyroscope
+const kSensorCodes = { accel: 0, gyro: 1 } as const;
+
+class LatencyRecorder {
+  offsetS: number | null = null;
+  private sensor = new Uint8Array(kLatencyCapacity);
+  private arrivalMs = new Float64Array(kLatencyCapacity);
+  private arrivalWallS = new Float64Array(kLatencyCapacity);
+  private drawMs = new Float64Array(kLatencyCapacity);
+  private head = 0;     // next slot
+  private count = 0;    // filled slots
+  private undrawn = 0;  // the newest `undrawn` slots wait for a drawn frame
+
+  onFrame(arrivalWallS: number, f: Frame): void {
+    if (this.offsetS === null) return;  // a replay or an old server: no mapping
+    for (const s of f.accel) this.push(kSensorCodes.accel, arrivalWallS, s[0]);
+    for (const s of f.gyro) this.push(kSensorCodes.gyro, arrivalWallS, s[0]);
+  }
+
+  private push(sensor: number, arrivalWallS: number, tS: number): void {
+    const i = this.head;
+    this.sensor[i] = sensor;
+    this.arrivalWallS[i] = arrivalWallS;
+    this.arrivalMs[i] = (arrivalWallS - (tS + (this.offsetS as number))) * 1000;
+    this.drawMs[i] = NaN;
+    this.head = (i + 1) % kLatencyCapacity;
+    this.count = Math.min(this.count + 1, kLatencyCapacity);
+    this.undrawn = Math.min(this.undrawn + 1, kLatencyCapacity);
+  }
+
+  drawn(wallS: number): void {
+    for (let k = 1; k <= this.undrawn; k++) {
+      const i = (this.head - k + kLatencyCapacity) % kLatencyCapacity;
+      this.drawMs[i] = this.arrivalMs[i] + (wallS - this.arrivalWallS[i]) * 1000;
+    }
+    this.undrawn = 0;
+  }
+
+  clear(): void { this.head = 0; this.count = 0; this.undrawn = 0; }
+
+  // Oldest first, per sensor: latency at arrival and at draw (null: not drawn yet), ms.
+  snapshot(): { offset_s: number | null; accel: { arrival_ms: number[]; draw_ms: (number | null)[] }; gyro: { arrival_ms: number[]; draw_ms: (number | null)[] } } {
+    const out = { offset_s: this.offsetS, accel: { arrival_ms: [] as number[], draw_ms: [] as (number | null)[] },
+                  gyro: { arrival_ms: [] as number[], draw_ms: [] as (number | null)[] } };
+    const first = this.count < kLatencyCapacity ? 0 : this.head;
+    for (let k = 0; k < this.count; k++) {
+      const i = (first + k) % kLatencyCapacity;
+      const o = this.sensor[i] === kSensorCodes.accel ? out.accel : out.gyro;
+      o.arrival_ms.push(this.arrivalMs[i]);
+      o.draw_ms.push(isNaN(this.drawMs[i]) ? null : this.drawMs[i]);
+    }
+    return out;
+  }
+}
+
 // ---- the page ---------------------------------------------------------------------
 const state = {
   frames: 0, healths: 0, lastSeq: 0, paused: false, windowS: 10, hello: null as Hello | null,
@@ -382,6 +423,10 @@ function main(): void {
   const mag = new MagView(el<HTMLCanvasElement>("magplot"), el("magsphere"), el("mag-note"), () => state.hello?.calibrated ?? false);
   el<HTMLButtonElement>("mag-reset").onclick = () => mag.reset();
   const status = el("status");
+  const latency = new LatencyRecorder();
+  // ping → pong waiters, by id (clockCheck below).
+  const pongWaiters = new Map<number, (p: Pong, receivedWallS: number) => void>();
+  let lastMessageWallS = 0;
 
   const pauseButton = el<HTMLButtonElement>("pause");
   pauseButton.onclick = () => { state.paused = !state.paused; pauseButton.textContent = state.paused ? "Resume charts" : "Pause charts"; };
@@ -437,6 +482,7 @@ function main(): void {
     switch (m.type) {
       case "hello":
         state.hello = m;
+        latency.offsetS = typeof m.realtime_offset_s === "number" ? m.realtime_offset_s : null;
         el("source").textContent = `${m.source}: ${m.description}`;
         el("filter").textContent = m.filter ? `(${m.filter})` : "(no fusion filter)";
         el("fused-name").textContent = m.filter ? `(${m.filter})` : "";
@@ -444,7 +490,7 @@ function main(): void {
           ? "Thesis method (SPEC §1): tilt = angle of the x and y axes, level heading, gyro bias from the first 200 samples."
           : "Product method: aerospace roll and pitch, tilt-compensated heading, gyro bias at rest.";
         break;
-      case "frame": onFrame(m); break;
+      case "frame": latency.onFrame(lastMessageWallS, m); onFrame(m); break;
       case "health":
         state.healths++;
         healthTable(el<HTMLTableElement>("health"), m);
@@ -452,7 +498,7 @@ function main(): void {
         break;
       case "replay": onReplay(m); break;
       case "error": state.errors.push(m.message); el("error").textContent = m.message; break;
-      case "pong": break;
+      case "pong": { const w = pongWaiters.get(m.id); if (w) { pongWaiters.delete(m.id); w(m, lastMessageWallS); } break; }
     }
   };
 
@@ -462,6 +508,7 @@ function main(): void {
     ws.onopen = () => { status.textContent = "live"; status.className = "status live"; };
     ws.onclose = () => { status.textContent = "disconnected: retrying"; status.className = "status down"; setTimeout(connect, 1000); };
     ws.onmessage = (e: MessageEvent) => {
+      lastMessageWallS = wallNowS();  // before the parse: the latency at arrival
       try { onMessage(JSON.parse(String(e.data)) as Message); } catch (err) { state.errors.push(String(err)); }
     };
   };
@@ -471,6 +518,8 @@ function main(): void {
   const draw = () => {
     for (const c of Object.values(charts)) c.trim(state.windowS * (state.paused ? 3 : 1));
     if (!state.paused) { for (const c of Object.values(charts)) c.draw(); mag.draw(); }
+    // The board view's callback was requested first, so it has drawn this display frame already.
+    latency.drawn(wallNowS());
     requestAnimationFrame(draw);
   };
   requestAnimationFrame(draw);
@@ -480,6 +529,29 @@ function main(): void {
     state, charts, view, mag,
     chartLastT: (name: keyof typeof charts) => { const t = charts[name].plot.data[0]; return t.length ? t[t.length - 1] : null; },
     send,
+    // Sample-to-browser latency per accelerometer and gyroscope sample (LatencyRecorder).
+    latency: () => latency.snapshot(),
+    latencyClear: () => latency.clear(),
+    // The clock mapping measured independently of `hello`: `n` pings one after
+    // another; with the quickest round trip, the server's clock read at
+    // server_time_s is taken at the midpoint of send and receive (error at
+    // most half that round trip), so this offset should agree with hello's.
+    clockCheck: async (n = 20) => {
+      let best: { rtt_ms: number; offset_s: number } | null = null;
+      for (let k = 0; k < n; k++) {
+        const id = 1e6 + k;
+        const sent = wallNowS();
+        const answer = new Promise<[Pong, number]>((resolve, reject) => {
+          pongWaiters.set(id, (p, at) => resolve([p, at]));
+          setTimeout(() => { pongWaiters.delete(id); reject(new Error(`no pong for ping ${id} within 2 s`)); }, 2000);
+        });
+        send({ type: "ping", id });
+        const [p, received] = await answer;
+        const rtt = (received - sent) * 1000;
+        if (!best || rtt < best.rtt_ms) best = { rtt_ms: rtt, offset_s: (sent + received) / 2 - p.server_time_s };
+      }
+      return { hello_offset_s: latency.offsetS, ping_offset_s: best?.offset_s ?? null, best_rtt_ms: best?.rtt_ms ?? null };
+    },
   };
 }
 
