@@ -12,6 +12,8 @@ add_compile_options(-Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
 
 option(IMULAB_BUILD_TESTS "Build the test suite" ON)
 option(IMULAB_BUILD_BENCH "Build the benchmarks" ON)
+option(IMULAB_FUZZ "Build the libFuzzer harnesses of fuzz/ (Clang only)" OFF)
+include(${PROJECT_SOURCE_DIR}/cmake/Sanitizers.cmake)  # -DIMULAB_SANITIZE=address,undefined | thread
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
@@ -40,6 +42,11 @@ add_subdirectory(web)  # the browser front ends, embedded (imulab_web_assets)
 add_subdirectory(apps/imulab)
 if(IMULAB_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+
+if(IMULAB_FUZZ)
+  enable_testing()  # the harnesses run as ctest tests labelled fuzz
+  add_subdirectory(fuzz)
 endif()
 
 if(IMULAB_BUILD_TESTS)

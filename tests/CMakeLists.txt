@@ -8,10 +8,20 @@ function(imulab_add_test name)
   target_compile_definitions(${name} PRIVATE
     IMULAB_SHARED_DATA_DIR="${IMULAB_SHARED_DATA_DIR}"
     IMULAB_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  if(IMULAB_SANITIZE_LABEL)
+    list(APPEND T_LABELS ${IMULAB_SANITIZE_LABEL})
+  endif()
   gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 30)
 endfunction()
 
 imulab_add_test(test_bus SOURCES bus/test_bus.cpp LIBS imulab_emulator LABELS unit)
+
+# A sanitized build (cmake/Sanitizers.cmake) labels every test: the
+# directory's LABELS reach the tests of add_test, imulab_add_test adds it to
+# the discovered ones, so `ctest -L asan` is the whole suite.
+if(IMULAB_SANITIZE_LABEL)
+  set_property(DIRECTORY PROPERTY LABELS ${IMULAB_SANITIZE_LABEL})
+endif()
 
 foreach(dir sim probe devices/adxl345 devices/hmc5883l devices/qmc5883l devices/itg3200 preload app
             estimation calib fusion runtime record replay processing stats eval web report study serve)
@@ -19,3 +29,4 @@ foreach(dir sim probe devices/adxl345 devices/hmc5883l devices/qmc5883l devices/
     add_subdirectory(${dir})
   endif()
 endforeach()
+

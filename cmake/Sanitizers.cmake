@@ -1,0 +1,39 @@
+# -DIMULAB_SANITIZE=address,undefined or =thread (issue 9): the whole project,
+# tests included, built with the compiler's sanitizers. Every test of such a
+# build gets one more ctest label, IMULAB_SANITIZE_LABEL ("asan" or "tsan"),
+# so `ctest --test-dir build-d -L asan` runs the whole suite sanitized.
+# ThreadSanitizer cannot be combined with AddressSanitizer (GCC and Clang
+# manuals, -fsanitize=thread), hence a separate build for it.
+set(IMULAB_SANITIZE "" CACHE STRING "Sanitizers: address,undefined | thread | empty for none")
+set(IMULAB_SANITIZE_LABEL "")
+if(IMULAB_SANITIZE)
+  string(REPLACE ";" "," _imulab_san "${IMULAB_SANITIZE}")
+  if(_imulab_san MATCHES "thread" AND _imulab_san MATCHES "address")
+    message(FATAL_ERROR "IMULAB_SANITIZE: thread and address cannot be combined; use two build directories")
+  endif()
+  if(_imulab_san MATCHES "thread")
+    set(IMULAB_SANITIZE_LABEL tsan)
+  else()
+    set(IMULAB_SANITIZE_LABEL asan)
+  endif()
+  # -fno-sanitize-recover: an UndefinedBehaviorSanitizer finding fails the
+  # test instead of printing a line that nobody reads.
+  add_compile_options(-fsanitize=${_imulab_san} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${_imulab_san})
+  message(STATUS "imulab: sanitizers ${_imulab_san}, tests labelled ${IMULAB_SANITIZE_LABEL}")
+endif()
+
+# -DIMULAB_FUZZ=ON (Clang only, fuzz/README.md): every library instrumented
+# for libFuzzer's coverage and checked by AddressSanitizer and
+# UndefinedBehaviorSanitizer; the harnesses themselves link libFuzzer's main
+# (-fsanitize=fuzzer, fuzz/CMakeLists.txt).
+if(IMULAB_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "IMULAB_FUZZ needs Clang (libFuzzer): cmake -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DIMULAB_FUZZ=ON")
+  endif()
+  if(IMULAB_SANITIZE)
+    message(FATAL_ERROR "IMULAB_FUZZ already builds with address,undefined; leave IMULAB_SANITIZE empty")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
