@@ -334,7 +334,10 @@ void VqfFilter::mag_step(const Vec3& gyr, const Vec3& mag) {
 
 Result<VqfParams> vqf_params(const ParamMap& values) {
   VqfParams p;
-  for (const auto& [key, value] : values) {
+  for (const auto& entry : values) {
+    // Not a structured binding: Clang before 16 cannot capture one in a lambda (P1091R3), and the fuzz build uses clang-14.
+    const std::string& key = entry.first;
+    const double value = entry.second;
     auto f = std::find_if(std::begin(kFields), std::end(kFields), [&](const auto& field) { return key == field.key; });
     if (f == std::end(kFields))
       return make_error(ErrorKind::InvalidArgument, std::string(VqfFilter::kName) + ": unknown parameter '" + key + "'");
