@@ -58,13 +58,25 @@ try {
   await page.goto(url, { waitUntil: "load" });
   await page.waitForFunction(() => window.imulabServe && window.imulabServe.state.frames > 10, null, { timeout: 20000 });
   await sleep(warmup * 1000);  // the page's first frames (three.js shader compiles, uPlot set-up) are not the steady state
+  // Where the page's time goes: Chromium's own counters of its main thread
+  // (DevTools protocol, Performance.getMetrics: cumulative seconds).
+  const cdp = await page.context().newCDPSession(page);
+  await cdp.send("Performance.enable");
+  const metrics = async () => Object.fromEntries((await cdp.send("Performance.getMetrics")).metrics.map((m) => [m.name, m.value]));
   await page.evaluate(() => window.imulabServe.latencyClear());
+  const m0 = await metrics();
+  const a0 = await page.evaluate(() => window.imulabServe.state.animationFrames);
   const cpp = runCppClient(port);
   await sleep(seconds * 1000);
+  const m1 = await metrics();
+  const a1 = await page.evaluate(() => window.imulabServe.state.animationFrames);
   const browserLatency = await page.evaluate(() => window.imulabServe.latency());
   const clock = await page.evaluate(() => window.imulabServe.clockCheck(50));
   const frames = await page.evaluate(() => window.imulabServe.state.frames);
-  result = { browser: browserLatency, clock, cpp: await cpp, frames };
+  const busy = (name) => (m1[name] - m0[name]) / (m1.Timestamp - m0.Timestamp);
+  result = { browser: browserLatency, clock, cpp: await cpp, frames,
+             fps: (a1 - a0) / (m1.Timestamp - m0.Timestamp),
+             mainThread: { task: busy("TaskDuration"), script: busy("ScriptDuration"), layout: busy("LayoutDuration") + busy("RecalcStyleDuration") } };
 } finally {
   await close();
   const r = await stopServe(serve);
@@ -96,5 +108,15 @@ for (const [sensor, rate] of [["accel", "accelerometer 100 Hz"], ["gyro", "gyros
               `;  browser / C++: p50 ${(arrival.p50_ms / base.p50_ms).toFixed(2)} (draw ${(draw.p50_ms / base.p50_ms).toFixed(2)}), ` +
               `p99 ${(arrival.p99_ms / base.p99_ms).toFixed(2)} (draw ${(draw.p99_ms / base.p99_ms).toFixed(2)})`);
 }
+const mt = result.mainThread;
+console.log(`  page: ${result.fps.toFixed(1)} animation frames a second; its main thread busy ${(mt.task * 100).toFixed(0)} % of the time (script ${(mt.script * 100).toFixed(0)} %, ` +
+            `style and layout ${(mt.layout * 100).toFixed(0)} %; Chromium's Performance.getMetrics)`);
+console.log(`  machine load average at the end: ${(await import("node:os")).loadavg()[0].toFixed(1)} (${(await import("node:os")).cpus().length} CPUs)`);
+// The acquisition's own account (its stderr at the stop): a loaded machine shows as
+// wake-up lateness and skipped periods, and the ITG-3200 (read when due, no FIFO)
+// then loses samples that the ADXL345's FIFO keeps.
+for (const line of serve.stderr().split("\n"))
+  if (/^(wake-up lateness|overruns|loop: period)|^imulab serve: (accelerometer|gyroscope):|clients served/.test(line))
+    console.log(`  imulab serve: ${line.replace(/^imulab serve: /, "")}`);
 console.log(`  page: ${result.frames} frames received; undrawn samples at the end: ` +
             `${b.accel.draw_ms.length - drawn(b.accel.draw_ms).length + b.gyro.draw_ms.length - drawn(b.gyro.draw_ms).length}`);

@@ -406,7 +406,7 @@ class LatencyRecorder {
 
 // ---- the page ---------------------------------------------------------------------
 const state = {
-  frames: 0, healths: 0, lastSeq: 0, paused: false, windowS: 10, hello: null as Hello | null,
+  frames: 0, healths: 0, lastSeq: 0, animationFrames: 0, paused: false, windowS: 10, hello: null as Hello | null,
   replay: null as ReplayState | null, errors: [] as string[], lastQuaternion: null as [number, number, number, number] | null,
 };
 
@@ -520,6 +520,7 @@ function main(): void {
     if (!state.paused) { for (const c of Object.values(charts)) c.draw(); mag.draw(); }
     // The board view's callback was requested first, so it has drawn this display frame already.
     latency.drawn(wallNowS());
+    state.animationFrames++;  // the display frames the page got (bench_serve_browser prints their rate)
     requestAnimationFrame(draw);
   };
   requestAnimationFrame(draw);
