@@ -15,6 +15,7 @@
 
 #include "calib/recording_import.hpp"
 #include "cmd_calibrate.hpp"
+#include "console.hpp"
 #include "core/units.hpp"
 #include "devices/adxl345/adxl345.hpp"
 #include "devices/hmc5883l/hmc5883l.hpp"
@@ -41,48 +42,8 @@ constexpr double kRigShakeStart_s = 10.0, kRigShake_s = 5.0;
 
 void say(const std::string& line) { std::fprintf(stderr, "imulab calibrate: %s\n", line.c_str()); }
 
-// Stdin line by line, never blocking past a Ctrl-C (poll with a timeout;
-// the stop flag is set by runtime::ScopedStopSignals).
-class Console {
- public:
-  enum class Answer { Enter, Stop, EndOfInput };
-  Answer wait_enter(const std::string& prompt) {
-    say(prompt);
-    for (;;) {
-      if (runtime::stop_requested()) return Answer::Stop;
-      if (take_line()) return Answer::Enter;
-      if (eof_) return Answer::EndOfInput;
-      fill(100);
-    }
-  }
-  // A line typed meanwhile (consumed); never blocks. The end of input is not one.
-  bool enter_pending() {
-    fill(0);
-    return take_line();
-  }
-
- private:
-  bool take_line() {
-    const auto nl = buffer_.find('\n');
-    if (nl == std::string::npos) return false;
-    buffer_.erase(0, nl + 1);
-    return true;
-  }
-  void fill(int timeout_ms) {
-    if (eof_) return;
-    pollfd p{STDIN_FILENO, POLLIN, 0};
-    if (poll(&p, 1, timeout_ms) <= 0) return;  // nothing yet, or EINTR (Ctrl-C: the caller looks at the flag)
-    char buf[256];
-    const ssize_t n = read(STDIN_FILENO, buf, sizeof buf);
-    if (n > 0) {
-      buffer_.append(buf, static_cast<size_t>(n));
-    } else if (n == 0 || errno != EINTR) {
-      eof_ = true;
-    }
-  }
-  std::string buffer_;
-  bool eof_ = false;
-};
+// Stdin line by line: console.hpp (shared with the guided study).
+using app::Console;
 
 Error stopped_by(Console::Answer a, const std::string& collected) {
   return stopped(std::string(a == Console::Answer::Stop ? "Ctrl-C" : "end of input") + " " + collected);
@@ -217,7 +178,7 @@ Status guided_accel(Session& s, const Options& o, devices::adxl345::Adxl345& acc
                   n));
   if (o.method != "best")
     say("--method " + o.method + " takes each pose as exact: hold the board against a fixture square to its edges");
-  Console console;
+  Console console("imulab calibrate");
   EmulatedOperator op(s, o.sim_shake);
   std::vector<calib::StaticPose> accepted;
   for (size_t i = 0; i < n; ++i) {
@@ -256,7 +217,7 @@ Status guided_accel(Session& s, const Options& o, devices::adxl345::Adxl345& acc
 
 Result<std::vector<Vec3>> guided_mag(Session& s, const Options& o, devices::hmc5883l::Hmc5883l& mag) {
   const bool level = o.method == "thesis";
-  Console console;
+  Console console("imulab calibrate");
   EmulatedOperator op(s, o.sim_shake);
   const auto answer = console.wait_enter(
       level ? "magnetometer: turn the board flat on the table through one full turn, slowly (the thesis's "
@@ -397,7 +358,7 @@ Result<GyroInput> live_gyro(Session& s, const Options& o) {
     IMULAB_TRY_ASSIGN(in.samples, record_gyro(gyro, s.clock(), duration_s, false));
     return in;
   }
-  Console console;
+  Console console("imulab calibrate");
   EmulatedOperator op(s, o.sim_shake);
   for (int attempt = 0;; ++attempt) {
     const auto answer = console.wait_enter(fmt::format(

@@ -10,8 +10,12 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "console.hpp"
+#include "runtime/stop_signal.hpp"
+#include "session.hpp"
 #include "sim/stick.hpp"
 #include "study/experiment.hpp"
+#include "study/guided.hpp"
 #include "study/study.hpp"
 
 namespace imulab::app {
@@ -25,6 +29,8 @@ struct StudyCliOptions {
   std::string from;
   std::vector<std::string> only;
   std::string bus;
+  bool guided = false;
+  int sim_shake = 0;
 };
 
 // A progress bar on a terminal (one line redrawn), plain lines otherwise.
@@ -70,12 +76,57 @@ class ProgressBar {
   int last_quarter_ = -1;
 };
 
+// The guided study (study/guided.hpp): on hardware, or on the emulator with
+// the emulated operator (--guided). Prompts and Enter through the console;
+// Ctrl-C or the end of stdin stops cleanly, keeping every recorded step.
+int run_guided_command(const StudyCliOptions& c, study::StudyOptions o) {
+  const bool hardware = !c.bus.empty() && c.bus != "sim";
+  if (!c.from.empty()) return report_failure("study", make_error(ErrorKind::InvalidArgument, "--from re-analyses recordings: it takes no --guided or --bus"));
+  if (c.sim_shake > 0 && hardware)
+    return report_failure("study", make_error(ErrorKind::InvalidArgument, "--sim-shake is for the emulated operator (--guided on the emulator)"));
+  std::unique_ptr<Session> session;
+  study::GuidedOptions g;
+  g.study = std::move(o);
+  g.sim_shake_step = c.sim_shake;
+  if (hardware) {
+    BusOptions bo;
+    bo.bus = c.bus;
+    auto s = Session::open(bo);
+    if (!s) return report_failure("study", s.error());
+    session = std::move(*s);
+    g.hardware_bus = &session->bus();
+    g.hardware_clock = &session->clock();
+  }
+  auto signals = runtime::ScopedStopSignals::install();
+  if (!signals) return report_failure("study", signals.error());
+  runtime::clear_stop_request();
+  Console console("imulab study");
+  study::GuidedIo io;
+  io.say = [&console](const std::string& line) { console.say(line); };
+  io.wait_enter = [&console](const std::string& prompt) {
+    switch (console.wait_enter(prompt)) {
+      case Console::Answer::Enter: return study::Answer::Enter;
+      case Console::Answer::Stop: return study::Answer::Stop;
+      default: return study::Answer::EndOfInput;
+    }
+  };
+  io.stop_requested = [] { return runtime::stop_requested(); };
+  study::GuidedSummary summary;
+  auto r = study::run_guided_study(g, io, summary, {});
+  if (!r) {
+    if (study::is_guided_stop(r.error())) {
+      console.say("stopped: " + r.error().message + " (recorded in " + g.study.out.string() + "/recordings)");
+      return kExitCheckFailed;  // as calibrate: a stop by the operator is 1
+    }
+    return report_failure("study", r.error());
+  }
+  console.say(fmt::format("wrote {}/report.html, results.json, tables/*.csv{} ({} prompts in this run)", g.study.out.string(),
+                          r->results["experiments"].contains("allan") ? ", kalibr_imu.yaml" : "", summary.prompts));
+  for (const auto& concl : r->results["conclusions"]) std::printf("%s\n", concl.value("text", "").c_str());
+  return kExitOk;
+}
+
 int run_study_command(const StudyCliOptions& c) {
-  if (!c.bus.empty() && c.bus != "sim")
-    return report_failure("study", make_error(ErrorKind::Unsupported,
-                                              "--bus " + c.bus + ": the guided study on hardware is not built yet; "
-                                              "record each experiment's rig steps with imulab record and use --from, "
-                                              "or run on the emulator (--bus sim)"));
   study::StudyOptions o;
   o.out = c.out;
   o.quick = c.quick;
@@ -87,6 +138,9 @@ int run_study_command(const StudyCliOptions& c) {
     o.seed = cfg->seed;
   }
   if (c.seed) o.seed = *c.seed;
+  if (c.guided || (!c.bus.empty() && c.bus != "sim")) return run_guided_command(c, std::move(o));
+  if (c.sim_shake > 0)
+    return report_failure("study", make_error(ErrorKind::InvalidArgument, "--sim-shake needs --guided"));
   if (!c.from.empty()) o.from = c.from;
   ProgressBar bar;
   auto r = study::run_study(o, [&bar](size_t i, size_t n, const std::string& name, study::Stage s, double f) {
@@ -129,10 +183,24 @@ void add_study_command(CLI::App& app, int& exit_code) {
       "again with the same --out: every complete recording is kept, only the rest is recorded. --from DIR re-analyses the\n"
       "recordings in DIR/recordings (or DIR) without acquiring: the same numbers as the live run.\n"
       "--quick takes seconds; the default study about a minute (4 h of virtual time in the Allan run).\n"
+      "Guided mode: on hardware (--bus /dev/i2c-N), and on the emulator with --guided, each experiment is cut into\n"
+      "steps a person does: a prompt on stderr says what (the pose: roll, pitch, heading; which axis to turn, which\n"
+      "way, how fast, how long to hold), Enter on stdin starts the step, and its hold is timed from when the rig\n"
+      "is still (rest detection on the accelerometer), not by the clock; a step that does not come to rest, or\n"
+      "moves during its hold, is asked again with the reason. Each step is recorded as it is taken (crash-safe,\n"
+      "recordings/EXPERIMENT.steps/NNN.imrec); when an experiment's steps are in they are joined into\n"
+      "recordings/EXPERIMENT.imrec, which --from reads. Ctrl-C or the end of stdin stops cleanly and says what is\n"
+      "recorded: run the same command again to resume, complete experiments and steps are kept and not asked again,\n"
+      "the interrupted one restarts at its first incomplete step. A --out of another study (seed, configuration,\n"
+      "--quick, board, guided or not) is refused. On the emulator the emulated operator moves the rig when Enter is\n"
+      "read, with a seeded human's imperfection (~2° off and a little shake before settling within the protractor's\n"
+      "0.25°). On hardware the turns' timing is the person's: only their range is meaningful without a turntable.\n"
       "Examples:\n"
       "  imulab study --quick --out /tmp/q && xdg-open /tmp/q/report.html\n"
       "  imulab study --seed 7 --config stick.toml --out s7\n"
-      "  imulab study --from s7 --out s7-again   (cmp s7/results.json s7-again/results.json)",
+      "  imulab study --from s7 --out s7-again   (cmp s7/results.json s7-again/results.json)\n"
+      "  yes '' | imulab study --guided --quick --only mag --out g   (the guided path, Enter for every step)\n"
+      "  imulab study --bus /dev/i2c-1 --out board1                   (on the board; again to resume)",
       names));
   auto o = std::make_shared<StudyCliOptions>();
   cmd->add_option("--out", o->out, "Folder to write the report, results and recordings into")->capture_default_str();
@@ -142,7 +210,12 @@ void add_study_command(CLI::App& app, int& exit_code) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--from", o->from, "Re-analyse the study recordings in this folder instead of acquiring");
   cmd->add_option("--only", o->only, "Run only these experiments (repeatable)");
-  cmd->add_option("--bus", o->bus, "sim (default); a /dev/i2c-N is refused for now (no guided study yet)");
+  cmd->add_option("--bus", o->bus, "sim (default: the virtual rig); /dev/i2c-N: the guided study on the board");
+  cmd->add_flag("--guided", o->guided, "The guided study on the emulator: prompts, Enter, rest detection, resume "
+                "(the emulated operator moves the rig); the default on hardware");
+  cmd->add_option("--sim-shake", o->sim_shake,
+                  "Emulated operator: on this step (1-based) of each experiment the first attempt never comes to rest "
+                  "(to see a step asked again)");
   cmd->callback([o, &exit_code] { exit_code = run_study_command(*o); });
 }
 

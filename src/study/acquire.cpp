@@ -31,7 +31,8 @@ json spec_json(const AcquireSpec& s) {
 }  // namespace
 
 Status acquire_emulated(const std::string& path, const std::string& experiment, const Plan& plan,
-                        const sim::StickConfig& config, const AcquireSpec& spec, const ProgressFn& progress) {
+                        const sim::StickConfig& config, const AcquireSpec& spec, const ProgressFn& progress,
+                        const std::string& identity) {
   VirtualClock clock;
   sim::EmulatedStick emu(config, clock);
   emu.physics().set_motion(plan.motion());
@@ -52,6 +53,7 @@ Status acquire_emulated(const std::string& path, const std::string& experiment, 
   h.extra.emplace_back(kExperimentKey, experiment);
   h.extra.emplace_back(kPlanKey, to_json(plan).dump());
   h.extra.emplace_back(kSpecKey, spec_json(spec).dump());
+  if (!identity.empty()) h.extra.emplace_back("study_identity", identity);
   h.chips = replay::describe_chips(emu.bus(), probe, *stick);
 
   std::error_code ec;

@@ -35,7 +35,8 @@ inline constexpr const char* kSpecKey = "study_acquisition";
 // Records `plan` on an emulated stick configured by `config` into `path`
 // (replacing a cut file left by an interrupted run). Errors name the file.
 Status acquire_emulated(const std::string& path, const std::string& experiment, const Plan& plan,
-                        const sim::StickConfig& config, const AcquireSpec& spec, const ProgressFn& progress);
+                        const sim::StickConfig& config, const AcquireSpec& spec, const ProgressFn& progress,
+                        const std::string& identity = "");
 
 // A study recording read back.
 struct Loaded {

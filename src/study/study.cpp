@@ -12,6 +12,7 @@
 
 #include "study/acquire.hpp"
 #include "study/experiment.hpp"
+#include "study/guided.hpp"
 
 namespace imulab::study {
 namespace {
@@ -196,16 +197,21 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
   IMULAB_TRY(prepare_dir(o.out, "--out"));
   const fs::path rec_dir = o.out / "recordings";
   if (!o.from) IMULAB_TRY(prepare_dir(rec_dir, "the recordings folder"));
+  // A DIR of another study (seed, configuration, quick, guided or not, board) is refused, not mixed.
+  const std::string identity = o.identity.empty() ? emulator_identity(o, false) : o.identity;
+  if (!o.from) IMULAB_TRY(check_identity(o.out, identity));
 
   StudyResult r;
   Context ctx;
   report::Document doc;
   doc.title = "imulab study — reliability and precision of the SparkFun 9DOF Sensor Stick";
   doc.subtitle = "The thesis's experiments (2016) on " +
-                 std::string(o.from ? "recorded data" : "the emulated sensor stick, on a virtual rig, in virtual time") +
+                 std::string(o.from                  ? "recorded data"
+                             : !o.source.empty() ? "a " + o.source + " run, each step prompted and its hold found by rest detection"
+                                                 : "the emulated sensor stick, on a virtual rig, in virtual time") +
                  ", with corrected statistics, the Allan deviation and fused orientation";
   doc.provenance = {{"program", "imulab 0.1.0"},
-                    {"source", o.from ? "recordings in " + o.from->string() : "emulated sensor stick"},
+                    {"source", o.from ? "recordings in " + o.from->string() : !o.source.empty() ? o.source : "emulated sensor stick"},
                     {"seed", std::to_string(o.seed)},
                     {"mode", o.quick ? "quick" : "default"}};
   report::Section intro{"about", "About this report", {}};
@@ -240,11 +246,13 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
       if (recording_complete(path.string(), e.name)) {
         r.reused.push_back(e.name);
         report_stage(Stage::Reusing, 1.0);
+      } else if (!o.acquire) {
+        return usage(fmt::format("{}: not recorded (or cut)", path.string()));
       } else {
         sim::StickConfig cfg = o.config;
         cfg.seed = experiment_seed(o.seed, i);
         IMULAB_TRY(acquire_emulated(path.string(), e.name, e.plan(o.quick), cfg, e.spec,
-                                    [&](double f) { report_stage(Stage::Recording, f); }));
+                                    [&](double f) { report_stage(Stage::Recording, f); }, identity));
         r.recorded.push_back(e.name);
       }
     }
@@ -291,7 +299,7 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
   r.results = {{"schema", "imulab-study/1"},
                {"seed", o.seed},
                {"quick", o.quick},
-               {"source", o.from ? "recordings" : "emulator"},
+               {"source", !o.source.empty() ? o.source : o.from ? "recordings" : "emulator"},
                {"recordings", files},
                {"experiments", ex},
                {"conclusions", concl}};

@@ -27,6 +27,13 @@ struct StudyOptions {
   sim::StickConfig config;        // the emulator (its seed is replaced per experiment, from `seed`)
   std::optional<std::filesystem::path> from;  // re-analyse DIR's recordings instead of acquiring
   std::vector<std::string> only;  // experiment names; empty: all
+  // false: analyse DIR/recordings only, every selected one must be complete
+  // (the guided study has recorded them, guided.hpp).
+  bool acquire = true;
+  // What every recording in DIR must carry (guided.hpp check_identity);
+  // empty: the emulator's rig script with these options.
+  std::string identity;
+  std::string source;  // results.json "source" ("" : emulator / recordings)
 };
 
 enum class Stage { Recording, Reusing, Analysing, Done };

@@ -5,6 +5,8 @@ imulab_add_test(test_study SOURCES test_study.cpp LIBS imulab_study imulab_stats
 target_include_directories(test_study PRIVATE ${PROJECT_SOURCE_DIR}/tests/stats)
 imulab_add_test(test_study_cli SOURCES test_study_cli.cpp LIBS imulab_test_run nlohmann_json::nlohmann_json LABELS e2e)
 add_dependencies(test_study_cli imulab)
+imulab_add_test(test_study_guided SOURCES test_study_guided.cpp LIBS imulab_test_run nlohmann_json::nlohmann_json LABELS e2e)
+add_dependencies(test_study_guided imulab)
 
 # The report of `imulab study --quick` in headless Chromium: every figure
 # drew (tests/report/check_report.mjs, S2's check).
