@@ -5,9 +5,9 @@
 // ADXL345 and 125 Hz ITG-3200 through the ring and the Processor with the
 // EKF, frames every 20 ms) streams to a WebSocket client over loopback; for
 // every sample the client receives, latency = the clock at receipt − the
-// sample's acquisition stamp (the same CLOCK_MONOTONIC clock). A browser
-// adds its own JSON parse and event dispatch (well under a millisecond for
-// a frame of ~1 KB); the test page measures nothing itself.
+// sample's acquisition stamp (the same CLOCK_MONOTONIC clock). The browser
+// is measured by bench_serve_browser.mjs (the page's own recorder), with
+// this program's --connect mode below as its baseline.
 //
 // Baseline, measured in the same run: the loopback WebSocket round trip of
 // a ping message to the same server (what the transport alone costs), so
