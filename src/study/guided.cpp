@@ -725,9 +725,9 @@ Result<StudyResult> run_guided_study(const GuidedOptions& o, const GuidedIo& io,
       summary.resumed.push_back(line);
       io.say(line);
     }
-    io.say(fmt::format("{} ({}): {} steps. For each: do what is asked, then press Enter; the hold is timed from when "
+    io.say(fmt::format("{} ({}): {} step{}. For each: do what is asked, then press Enter; the hold is timed from when "
                        "the rig is still. Ctrl-C stops; what is recorded is kept.",
-                       e.name, e.title, steps.size()));
+                       e.name, e.title, steps.size(), steps.size() == 1 ? "" : "s"));
     StepRunner runner(o, io, e, i, identity);
     bool opened = false;
     for (const auto& st : steps) {

@@ -70,9 +70,10 @@ std::string enters(int n) { return std::string(static_cast<size_t>(n), '\n'); }
 
 // Starts imulab with `enter_lines` Enter lines on a stdin kept open, stderr
 // into a file; once stderr shows `wait_for`, sends `sig`. Returns the exit
-// status (128 + signal when killed) and stderr.
+// status (128 + signal when killed) and stderr. `delay_ms` after it shows.
 std::pair<int, std::string> run_and_signal(const std::vector<std::string>& argv, int enter_lines,
-                                           const std::string& wait_for, int sig, const fs::path& err_file) {
+                                           const std::string& wait_for, int sig, const fs::path& err_file,
+                                           int delay_ms = 0) {
   int in_pipe[2];
   if (pipe2(in_pipe, O_CLOEXEC) != 0) return {-1, ""};
   const int err_fd = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -107,6 +108,7 @@ std::pair<int, std::string> run_and_signal(const std::vector<std::string>& argv,
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   if (!exited) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
     kill(pid, sig);
     waitpid(pid, &status, 0);
   }
@@ -293,4 +295,30 @@ TEST(StudyGuided, EndOfInputStopsCleanlyAndHelpExplainsTheGuidedMode) {
   for (const char* s : {"--guided", "Guided mode", "/dev/i2c-N", "Enter", "rest detection", "resume", "another study",
                         "emulated operator", "--sim-shake"})
     EXPECT_NE(h.out.find(s), std::string::npos) << s;
+}
+
+TEST(StudyGuided, CtrlCDuringAStepKeepsWhatWasTakenAndTheResumeRedoesThatStep) {
+  const fs::path d = temp_dir("midstep");
+  // The default Allan run: one step of 4 h 50 min of virtual time, seconds
+  // here (the quick one's 55 min can be over before the signal lands).
+  const std::vector<std::string> argv{imulab_binary(), "study", "--guided", "--only", "allan",
+                                      "--seed",        "8",     "--out",    d.string()};
+  // One Enter: the step runs; Ctrl-C 0.7 s after it has been asked.
+  const auto [code, err] = run_and_signal(argv, 1, "allan step 1/1", SIGINT, d.string() + ".err", 700);
+  ASSERT_EQ(code, 1) << err;
+  // Stopped inside the step: said so; the samples taken until then are on
+  // disk (a cut recording, no completion mark).
+  EXPECT_EQ(err.find("allan step 1/1: recorded"), std::string::npos) << err;
+  EXPECT_NE(err.find("Ctrl-C during step 1: 0 of 1 steps of allan recorded"), std::string::npos) << err;
+  EXPECT_GT(fs::file_size(d / "recordings/allan.steps/001.imrec"), 100000u);
+  EXPECT_FALSE(fs::exists(d / "recordings/allan.steps/001.json"));
+  const auto r = run_command(argv, {}, 0, StdinInput{enters(3)});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(prompted_steps(r.err, "allan"), std::vector<int>{1}) << r.err;  // the cut step, asked again
+  const json ex = read_json(d / "results.json")["experiments"];
+  ASSERT_TRUE(ex.contains("allan"));
+  EXPECT_TRUE(ex["allan"]["recording_complete"].get<bool>());
+  EXPECT_GT(ex["allan"]["gyroscope"][1]["white_N"]["value"].get<double>(), 0.0);
+  fs::remove_all(d);
+  fs::remove(d.string() + ".err");
 }
