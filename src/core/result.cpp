@@ -21,6 +21,30 @@ const char* to_string(ErrorKind kind) {
   return "error";
 }
 
+namespace {
+
+// An error is one line (issue 9), but messages quote what was read: a TOML
+// value, a CSV field, a command-line argument, which may hold a line break
+// or another control character. Those are shown escaped, C-style.
+std::string one_line(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (c == '\t') out += "\\t";
+    else if (u < 0x20 || u == 0x7F) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02X", u);
+      out += buf;
+    } else out += c;
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string Error::to_string() const {
   std::string out;
   if (!device.empty()) out += device;
@@ -36,7 +60,7 @@ std::string Error::to_string() const {
   if (errno_value != 0) {
     out += " (errno " + std::to_string(errno_value) + " " + std::strerror(errno_value) + ")";
   }
-  return out;
+  return one_line(out);
 }
 
 Error make_error(ErrorKind kind, std::string message, int errno_value) {

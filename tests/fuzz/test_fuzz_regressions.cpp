@@ -1,0 +1,71 @@
+// Inputs the libFuzzer harnesses of fuzz/ found (fuzz/README.md), each one
+// as the harness fed it. Issue 9: every bad input a clear error, on one line.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "calib/calibration_file.hpp"
+#include "calib/csv_import.hpp"
+#include "eval/evaluate.hpp"
+#include "fusion/registry.hpp"
+#include "sim/stick.hpp"
+
+namespace imulab {
+namespace {
+
+void expect_one_line(const Error& e) {
+  const std::string s = e.to_string();
+  EXPECT_FALSE(e.message.empty());
+  EXPECT_EQ(s.find('\n'), std::string::npos) << s;
+  EXPECT_EQ(s.find('\r'), std::string::npos) << s;
+}
+
+TEST(ErrorText, ControlCharactersInAMessageAreEscaped) {
+  Error e = make_error(ErrorKind::Parse, std::string("saw 'n\nx\ry\tz\x01\x7f'"));
+  e.device = "a\nfile";
+  EXPECT_EQ(e.to_string(), "a\\nfile: parse error: saw 'n\\nx\\ry\\tz\\x01\\x7F'");
+}
+
+// fuzz.calibration, crash-5e29fa77: `version = n` then a line break; toml++'s
+// description quotes what it saw, the line break included.
+TEST(FuzzRegression, CalibrationTomlErrorQuotingALineBreak) {
+  const std::string text =
+      "# imulab c:alibration file lib/VEADME.md)\nformat = \"imulab-calibration\"\nversion = n\ncreatad = \"20+6\"\n";
+  auto r = calib::parse_calibration(text, "fuzz.toml");
+  ASSERT_FALSE(r);
+  expect_one_line(r.error());
+  EXPECT_NE(r.error().to_string().find("line 3"), std::string::npos) << r.error().to_string();
+}
+
+// fuzz.stick_config, crash-fc3043c9: `accelerometer = tru` then a line break.
+TEST(FuzzRegression, StickConfigTomlErrorQuotingALineBreak) {
+  auto r = sim::parse_stick_config("seed = 7\naccelerometer = tru\ngyro_address = 0x68\n", "fuzz.toml");
+  ASSERT_FALSE(r);
+  expect_one_line(r.error());
+}
+
+// fuzz.filter_params, crash-395a3daa: "\nt=f\nt=f]]".
+TEST(FuzzRegression, FilterParamsTomlErrorQuotingALineBreak) {
+  auto r = fusion::parse_filter_params("\nt=f\nt=f]]", "fuzz.toml");
+  ASSERT_FALSE(r);
+  expect_one_line(r.error());
+}
+
+// fuzz.cli_specs, crash-b0a73697: a carriage return inside a --sweep value.
+TEST(FuzzRegression, SweepSpecWithACarriageReturn) {
+  auto r = eval::parse_sweep("vqfa.ut_acc_s=3\r,?4");
+  ASSERT_FALSE(r);
+  expect_one_line(r.error());
+}
+
+// fuzz.csv, crash-0211b26a: a lone carriage return inside a field.
+TEST(FuzzRegression, CsvFieldWithALoneCarriageReturn) {
+  calib::CsvImportOptions o;
+  o.unit = calib::CsvUnit::Microtesla;
+  auto r = calib::parse_xyz_csv("x,y,z\n1,2,3\n9;71\r5,-174,-90\n", "fuzz.csv", o);
+  ASSERT_FALSE(r);
+  expect_one_line(r.error());
+}
+
+}  // namespace
+}  // namespace imulab
