@@ -195,6 +195,8 @@ void add_study_command(CLI::App& app, int& exit_code) {
       "--quick, board, guided or not) is refused. On the emulator the emulated operator moves the rig when Enter is\n"
       "read, with a seeded human's imperfection (~2° off and a little shake before settling within the protractor's\n"
       "0.25°). On hardware the turns' timing is the person's: only their range is meaningful without a turntable.\n"
+      "Exit status: 0 done; 1 stopped by the operator (Ctrl-C, end of stdin: resume later); 2 bad usage, or an\n"
+      "--out of another study; 3 a bus, device or disk error.\n"
       "Examples:\n"
       "  imulab study --quick --out /tmp/q && xdg-open /tmp/q/report.html\n"
       "  imulab study --seed 7 --config stick.toml --out s7\n"
