@@ -322,3 +322,20 @@ TEST(StudyGuided, CtrlCDuringAStepKeepsWhatWasTakenAndTheResumeRedoesThatStep) {
   fs::remove_all(d);
   fs::remove(d.string() + ".err");
 }
+
+TEST(StudyGuided, SameSeedSameNumbers) {
+  // The emulated operator's imperfection is seeded: two uninterrupted guided
+  // runs give a byte-identical results.json; another seed does not.
+  std::vector<std::string> texts;
+  for (const char* seed : {"9", "9", "10"}) {
+    const fs::path d = temp_dir(std::string("same-") + std::to_string(texts.size()));
+    const auto r = run_command({imulab_binary(), "study", "--guided", "--quick", "--only", "accel_range", "--seed", seed,
+                                "--out", d.string()},
+                               {}, 0, StdinInput{enters(5)});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    texts.push_back(read_text(d / "results.json"));
+    fs::remove_all(d);
+  }
+  EXPECT_EQ(texts[0], texts[1]);
+  EXPECT_NE(texts[0], texts[2]);
+}
