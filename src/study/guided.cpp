@@ -62,7 +62,8 @@ std::string pose_text(const Quat& q) {
   // The board's up direction gives roll and pitch (the thesis's tilt angles,
   // SPEC §2); the heading of board x from true north (experiment.hpp).
   const Vec3 up = q.conjugate() * Vec3::UnitZ();
-  const double roll = units::rad_to_deg(std::atan2(up.y(), up.z()));
+  // Nose straight up or down (pitch ±90°): roll is undefined, shown as 0.
+  const double roll = std::hypot(up.y(), up.z()) < 1e-3 ? 0.0 : units::rad_to_deg(std::atan2(up.y(), up.z()));
   const double pitch = units::rad_to_deg(std::atan2(-up.x(), std::hypot(up.y(), up.z())));
   const auto r = [](double v) { return std::abs(v) < 0.05 ? 0.0 : v; };
   return fmt::format("roll {:.0f}°, pitch {:.0f}°, heading {:.0f}°", r(roll), r(pitch), r(truth_heading_deg(q)));
@@ -720,8 +721,11 @@ Result<StudyResult> run_guided_study(const GuidedOptions& o, const GuidedIo& io,
         break;
       }
     if (kept > 0) {
-      const std::string line = fmt::format("{}: {} of {} steps recorded before: kept; resuming at step {}", e.name,
-                                           kept, steps.size(), first_missing + 1);
+      const std::string line =
+          first_missing == steps.size()
+              ? fmt::format("{}: all {} steps recorded before: kept; joining them", e.name, steps.size())
+              : fmt::format("{}: {} of {} steps recorded before: kept; resuming at step {}", e.name, kept, steps.size(),
+                            first_missing + 1);
       summary.resumed.push_back(line);
       io.say(line);
     }
