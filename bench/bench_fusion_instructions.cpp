@@ -27,9 +27,10 @@ namespace {
 
 int usage(const char* argv0) {
   std::fprintf(stderr,
-               "usage: %s FILTER [UPDATES] [--6d]\n"
+               "usage: %s FILTER [UPDATES] [--6d] [--params FILE]\n"
                "  Runs UPDATES (default 100000) updates of FILTER at 100 Hz (9D; --6d without the\n"
-               "  magnetometer). For instructions per update run it under callgrind:\n"
+               "  magnetometer), with its defaults or FILE's table for it (the TOML of --params,\n"
+               "  e.g. src/eval/vqf_broad.toml). For instructions per update run it under callgrind:\n"
                "    valgrind --tool=callgrind %s madgwick 100000\n"
                "  filters:",
                argv0, argv0);
@@ -56,17 +57,30 @@ int main(int argc, char** argv) {
   const std::string name = argv[1];
   long updates = 100000;
   bool with_mag = true;
+  fusion::ParamMap params;
   for (int i = 2; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--6d") {
       with_mag = false;
+    } else if (arg == "--params" && i + 1 < argc) {
+      auto tables = fusion::load_filter_params(argv[++i]);
+      if (!tables) {
+        std::fprintf(stderr, "bench_fusion_instructions: %s\n", tables.error().to_string().c_str());
+        return 2;
+      }
+      const auto table = tables->find(name);
+      if (table == tables->end()) {
+        std::fprintf(stderr, "bench_fusion_instructions: %s has no [%s] table\n", argv[i], name.c_str());
+        return 2;
+      }
+      params = table->second;
     } else {
       char* end = nullptr;
       updates = std::strtol(argv[i], &end, 10);
       if (*end != '\0' || updates <= 0) return usage(argv[0]);
     }
   }
-  auto filter = fusion::make_filter(name, bench::kFusionSamplePeriod_s);
+  auto filter = fusion::make_filter(name, bench::kFusionSamplePeriod_s, params);
   if (!filter) {
     std::fprintf(stderr, "bench_fusion_instructions: %s\n", filter.error().to_string().c_str());
     return 2;

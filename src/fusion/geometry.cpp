@@ -14,13 +14,24 @@ constexpr double kMinNorm = 1e-9;
 // horizontal field direction.
 constexpr double kMinSinFieldToVertical = 0.01;
 
-bool is_direction(const Vec3& v) { return v.allFinite() && v.norm() > kMinNorm; }
+// Squared norms throughout: the same tests without a square root each.
+bool is_direction(const Vec3& v) { return v.allFinite() && v.squaredNorm() > kMinNorm * kMinNorm; }
 
 }  // namespace
 
 Quat quat_from_rotation_vector(const Vec3& v) {
-  const double angle = v.norm();
-  if (angle < 1e-12) return Quat(1.0, 0.5 * v.x(), 0.5 * v.y(), 0.5 * v.z()).normalized();
+  const double angle2 = v.squaredNorm();
+  // One gyro step turns by a small angle (2000 °/s at 100 Hz: 0.35 rad), where
+  // cos(θ/2) and sin(θ/2)/θ are their Taylor series to (θ/2)¹⁰: the first
+  // term left out, (θ/2)¹²/12!, is 1.2e-16 at θ = 0.5 rad, a double's
+  // rounding of 1, at a fraction of std::sin's and std::cos's cost.
+  if (angle2 < 0.25) {
+    const double x2 = 0.25 * angle2;  // (θ/2)²
+    const double c = 1.0 - x2 * (1.0 / 2) * (1.0 - x2 * (1.0 / 12) * (1.0 - x2 * (1.0 / 30) * (1.0 - x2 * (1.0 / 56) * (1.0 - x2 * (1.0 / 90)))));
+    const double s = 0.5 * (1.0 - x2 * (1.0 / 6) * (1.0 - x2 * (1.0 / 20) * (1.0 - x2 * (1.0 / 42) * (1.0 - x2 * (1.0 / 72) * (1.0 - x2 * (1.0 / 110))))));
+    return Quat(c, s * v.x(), s * v.y(), s * v.z());
+  }
+  const double angle = std::sqrt(angle2);
   const double s = std::sin(0.5 * angle) / angle;
   return Quat(std::cos(0.5 * angle), s * v.x(), s * v.y(), s * v.z());
 }
@@ -36,7 +47,8 @@ SampleUse classify(const ImuSample& sample) {
   } else {
     const Vec3& m = *sample.mag_uT;
     use.mag = is_direction(m) && use.acc &&
-              m.cross(sample.acc_mps2).norm() > kMinSinFieldToVertical * m.norm() * sample.acc_mps2.norm();
+              m.cross(sample.acc_mps2).squaredNorm() >
+                  kMinSinFieldToVertical * kMinSinFieldToVertical * m.squaredNorm() * sample.acc_mps2.squaredNorm();
     if (!use.mag) use.flags |= kRejectingMag;
   }
   return use;

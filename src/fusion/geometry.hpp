@@ -10,7 +10,7 @@
 namespace imulab::fusion {
 
 // exp(v/2): the unit quaternion turning by |v| rad about v (a rotation
-// vector). Exact at any angle, first order below 1e-12 rad.
+// vector). Exact to a double's rounding at any angle.
 Quat quat_from_rotation_vector(const Vec3& rotation_vector_rad);
 
 // What of one sample a filter may use. A direction must be finite and not

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <tuple>
 
 #include "core/units.hpp"
 #include "fusion/geometry.hpp"
@@ -55,6 +56,8 @@ constexpr ParamField<VqfParams> kFields[] = {
      "gain divisor after the longest rejection (paper: 2)"},
     {"output_lead_s", &VqfParams::output_lead_s, "s", 0.0, 0.1,
      "output predicted this far ahead: sensor latency compensation (paper: 0, none)"},
+    {"correction_divider", &VqfParams::correction_divider, "samples", 1.0, 64.0,
+     "bias and heading steps once every this many samples, a whole number (paper: 1, every sample)"},
 };
 
 // A 2nd-order Butterworth low pass standing for a time constant tau: the
@@ -97,9 +100,17 @@ Eigen::Matrix<double, N, 1> low_pass(const LowPass& c, LowPassState<N>& s, const
 // First-order low-pass gain for a time constant (exact discretisation).
 double gain(double tau_s, double ts) { return 1.0 - std::exp(-ts / tau_s); }
 
+// Into (−π, π]. The angles wrapped here are sums of two wrapped angles, so
+// a conditional turn replaces std::fmod (its cost was 5 % of an update).
 double wrap_pi(double a) {
-  a = std::fmod(a + pi, 2.0 * pi);
-  return a <= 0.0 ? a + pi : a - pi;
+  if (a > pi) {
+    a -= 2.0 * pi;
+    if (a > pi) a = std::fmod(a + pi, 2.0 * pi) - pi;  // never from (−2π, 2π]; kept exact for any input
+  } else if (a <= -pi) {
+    a += 2.0 * pi;
+    if (a <= -pi) a = std::fmod(a - pi, 2.0 * pi) + pi;
+  }
+  return a;
 }
 
 Quat about_z(double angle_rad) { return Quat(std::cos(angle_rad / 2), 0.0, 0.0, std::sin(angle_rad / 2)); }
@@ -116,28 +127,40 @@ std::span<const ParamField<VqfParams>> VqfFilter::param_fields() { return kField
 Result<VqfFilter> VqfFilter::create(const Params& params, double sample_period_s) {
   IMULAB_TRY(check_sample_period(kName, sample_period_s));
   IMULAB_TRY(check_params<Params>(kName, params, kFields));
-  // A Butterworth cut-off at or above Nyquist has no discrete form.
-  for (auto [tau, key] : {std::pair{params.tau_acc_s, "tau_acc_s"}, std::pair{params.rest_filter_tau_s, "rest_filter_tau_s"},
-                          std::pair{params.mag_current_tau_s, "mag_current_tau_s"}}) {
-    if (cutoff_hz(tau) >= 0.5 / sample_period_s)
-      return make_error(ErrorKind::InvalidArgument, std::string(kName) + ": " + key + " = " + std::to_string(tau) +
-                                                        " s is too short for a sample period of " +
-                                                        std::to_string(sample_period_s) + " s (cut-off above Nyquist)");
+  if (params.correction_divider != std::floor(params.correction_divider))
+    return make_error(ErrorKind::InvalidArgument, std::string(kName) + ": correction_divider = " +
+                                                      std::to_string(params.correction_divider) + " is not a whole number");
+  // A Butterworth cut-off at or above Nyquist has no discrete form; the
+  // motion-bias and field-norm low passes run at the divided rate.
+  const double ts_correction = params.correction_divider * sample_period_s;
+  for (auto [tau, key, ts] : {std::tuple{params.tau_acc_s, "tau_acc_s", ts_correction},
+                              std::tuple{params.rest_filter_tau_s, "rest_filter_tau_s", sample_period_s},
+                              std::tuple{params.mag_current_tau_s, "mag_current_tau_s", ts_correction}}) {
+    if (cutoff_hz(tau) >= 0.5 / ts)
+      return make_error(ErrorKind::InvalidArgument,
+                        std::string(kName) + ": " + key + " = " + std::to_string(tau) + " s is too short for a step of " +
+                            std::to_string(ts) + " s (cut-off above Nyquist" +
+                            (ts != sample_period_s ? "; the step is correction_divider samples)" : ")"));
   }
   return VqfFilter(params, sample_period_s);
 }
 
-VqfFilter::VqfFilter(const Params& params, double sample_period_s) : params_(params), ts_(sample_period_s) {
+VqfFilter::VqfFilter(const Params& params, double sample_period_s)
+    : params_(params),
+      ts_(sample_period_s),
+      ts_correction_(params.correction_divider * sample_period_s),
+      divider_(static_cast<int>(params.correction_divider)) {
   acc_lp_ = butterworth(params_.tau_acc_s, ts_);
   rest_lp_ = butterworth(params_.rest_filter_tau_s, ts_);
-  mag_lp_ = butterworth(params_.mag_current_tau_s, ts_);
-  k_mag_ = gain(params_.tau_mag_s, ts_);
-  k_mag_ref_ = gain(params_.mag_ref_tau_s, ts_);
+  bias_lp_ = butterworth(params_.tau_acc_s, ts_correction_);
+  mag_lp_ = butterworth(params_.mag_current_tau_s, ts_correction_);
+  k_mag_ = gain(params_.tau_mag_s, ts_correction_);
+  k_mag_ref_ = gain(params_.mag_ref_tau_s, ts_correction_);
   // Bias as a random walk whose variance grows back to sigma_init² over
   // the forgetting time; the measurement noises follow from the wanted
   // steady-state uncertainties (bias_sigma_motion, bias_sigma_rest).
   bias_p0_ = std::pow(deg_to_rad(params_.bias_sigma_init_dps), 2);
-  bias_v_ = bias_p0_ * ts_ / params_.bias_forgetting_time_s;
+  bias_v_ = bias_p0_ * ts_correction_ / params_.bias_forgetting_time_s;
   bias_w_motion_ = measurement_noise_for(std::pow(deg_to_rad(params_.bias_sigma_motion_dps), 2), bias_v_);
   bias_w_vertical_ = bias_w_motion_ / params_.bias_vertical_forgetting_factor;
   bias_w_rest_ = measurement_noise_for(std::pow(deg_to_rad(params_.bias_sigma_rest_dps), 2), bias_v_);
@@ -145,19 +168,27 @@ VqfFilter::VqfFilter(const Params& params, double sample_period_s) : params_(par
 }
 
 void VqfFilter::reset() {
-  state_ = State{};
-  state_.bias_p = bias_p0_ * Mat3::Identity();
+  State fresh;
+  fresh.bias_p = bias_p0_ * Mat3::Identity();
+  restore(fresh);
 }
 
-Quat VqfFilter::quat9d() const { return about_z(state_.delta_rad) * quat6d(); }
+void VqfFilter::restore(const State& state) {
+  state_ = state;
+  heading_quat_ = about_z(state_.delta_rad);
+}
+
+Quat VqfFilter::quat9d() const { return heading_quat_ * quat6d(); }
 
 Estimate VqfFilter::update(const ImuSample& sample) {
   const SampleUse use = classify(sample);
   if (use.gyro && use.acc) rest_detection(sample.gyr_rad_s, sample.acc_mps2);
   if (use.gyro) gyro_step(sample.gyr_rad_s);
   if (use.acc) acc_step(sample.acc_mps2);
-  if (use.mag) mag_step(sample.gyr_rad_s, *sample.mag_uT);
-  Quat q = quat9d();
+  const Quat q6 = quat6d();  // once: the bias and heading steps and the output share it
+  if (state_.bias_window_samples >= divider_) bias_step(q6);
+  if (use.mag) mag_step(sample.gyr_rad_s, *sample.mag_uT, q6);
+  Quat q = heading_quat_ * q6;
   if (params_.output_lead_s > 0.0 && use.gyro)
     q = (q * quat_from_rotation_vector((sample.gyr_rad_s - state_.bias_rad_s) * params_.output_lead_s)).normalized();
   return {q, state_.bias_rad_s, flags() | use.flags};
@@ -213,7 +244,11 @@ void VqfFilter::acc_step(const Vec3& acc) {
   // with cos(θ/2) = √((1 + a_z)/2) its vector part is (a_y, −a_x, 0)/(2·cos(θ/2)).
   const double qw = std::sqrt(std::max((1.0 + a.z()) / 2.0, 0.0));
   if (qw > 1e-6) s.acc_quat = (Quat(qw, a.y() / (2.0 * qw), -a.x() / (2.0 * qw), 0.0) * s.acc_quat).normalized();
-  if (params_.motion_bias_estimation != 0.0 || params_.rest_bias_estimation != 0.0) bias_step(a, running_before);
+  // The bias step's window: its step runs once it is full (update()).
+  if (params_.motion_bias_estimation == 0.0 && params_.rest_bias_estimation == 0.0) return;
+  s.bias_window_correction += a.head<2>();
+  s.bias_window_startup = s.bias_window_startup || !running_before;
+  ++s.bias_window_samples;
 }
 
 // The bias Kalman filter [VQF, bias estimation]. State: the bias b in S, covariance P.
@@ -223,37 +258,45 @@ void VqfFilter::acc_step(const Vec3& acc) {
 // both seen through the same low pass. So y = −corr/Ts + LP(R·b̂) measures
 // LP(R)·b in its horizontal rows; the vertical row, unobservable from the
 // accelerometer, is a very weak pull towards zero (the forgetting factor).
-void VqfFilter::bias_step(const Vec3& a_earth, bool acc_filter_running) {
+// With correction_divider N the step comes every N samples and corr is the
+// mean of their corrections (still a rate once divided by Ts).
+void VqfFilter::bias_step(const Quat& q6) {
   State& s = state_;
-  const Mat3 r = quat6d().toRotationMatrix();  // S → E'
+  const Eigen::Vector2d a_earth = s.bias_window_correction / divider_;
+  const bool acc_filter_running = !s.bias_window_startup;
+  s.bias_window_samples = 0;
+  s.bias_window_correction.setZero();
+  s.bias_window_startup = false;
+  const Mat3 r = q6.toRotationMatrix();  // S → E'
   const Eigen::Matrix<double, 9, 1> r_lp =
-      low_pass(acc_lp_, s.motion_r_lp, Eigen::Matrix<double, 9, 1>(Eigen::Map<const Eigen::Matrix<double, 9, 1>>(r.data())));
-  const Eigen::Vector2d rb_lp = low_pass(acc_lp_, s.motion_rb_lp, Eigen::Vector2d(r.topRows<2>() * s.bias_rad_s));
+      low_pass(bias_lp_, s.motion_r_lp, Eigen::Matrix<double, 9, 1>(Eigen::Map<const Eigen::Matrix<double, 9, 1>>(r.data())));
+  const Eigen::Vector2d rb_lp = low_pass(bias_lp_, s.motion_rb_lp, Eigen::Vector2d(r.topRows<2>() * s.bias_rad_s));
   s.bias_p.diagonal().array() += bias_v_;
 
-  Mat3 h;
-  Vec3 e, w;
+  const double clip = deg_to_rad(params_.bias_clip_dps);
   if (s.rest && params_.rest_bias_estimation != 0.0) {
-    h = Mat3::Identity();
-    e = s.rest_gyr_lp_rad_s - s.bias_rad_s;
-    w = Vec3::Constant(bias_w_rest_);
-  } else if (params_.motion_bias_estimation != 0.0 && acc_filter_running) {
-    // While the low pass still averages its first samples its corrections
-    // are the start-up, not drift: no measurement then.
-    h = Eigen::Map<const Mat3>(r_lp.data());
-    e = Vec3(-a_earth.y() / ts_ + rb_lp.x(), a_earth.x() / ts_ + rb_lp.y(), 0.0) - h * s.bias_rad_s;
-    w = Vec3(bias_w_motion_, bias_w_motion_, bias_w_vertical_);
-  } else {
+    // H = I: K = P·(P + W)⁻¹, P ← P − K·P.
+    const Vec3 e = (s.rest_gyr_lp_rad_s - s.bias_rad_s).cwiseMax(-clip).cwiseMin(clip);
+    Mat3 innovation = s.bias_p;
+    innovation.diagonal().array() += bias_w_rest_;
+    const Mat3 k = s.bias_p * innovation.inverse();
+    s.bias_rad_s = (s.bias_rad_s + k * e).cwiseMax(-clip).cwiseMin(clip);
+    s.bias_p -= k * s.bias_p;
     return;
   }
-  const double clip = deg_to_rad(params_.bias_clip_dps);
-  e = e.cwiseMax(-clip).cwiseMin(clip);
+  // While the low pass still averages its first samples its corrections
+  // are the start-up, not drift: no measurement then.
+  if (params_.motion_bias_estimation == 0.0 || !acc_filter_running) return;
+  const Mat3 h = Eigen::Map<const Mat3>(r_lp.data());
+  const Vec3 e = (Vec3(-a_earth.y() / ts_ + rb_lp.x(), a_earth.x() / ts_ + rb_lp.y(), 0.0) - h * s.bias_rad_s)
+                     .cwiseMax(-clip)
+                     .cwiseMin(clip);
   const Mat3 ph = s.bias_p * h.transpose();
   Mat3 innovation = h * ph;
-  innovation.diagonal() += w;
+  innovation.diagonal() += Vec3(bias_w_motion_, bias_w_motion_, bias_w_vertical_);
   const Mat3 k = ph * innovation.inverse();
   s.bias_rad_s = (s.bias_rad_s + k * e).cwiseMax(-clip).cwiseMin(clip);
-  s.bias_p -= k * h * s.bias_p;
+  s.bias_p -= k * ph.transpose();  // H·P = (P·Hᵀ)ᵀ, P symmetric
 }
 
 // The heading-correction gain after disturbance detection [VQF, magnetic disturbance rejection]: the
@@ -261,10 +304,10 @@ void VqfFilter::bias_step(const Vec3& a_earth, bool acc_filter_running) {
 // undisturbed. Disturbed: no correction for up to mag_max_rejection_time,
 // a reduced one after. A different field that stays homogeneous while the
 // sensor turns becomes the new reference after mag_new_time.
-double VqfFilter::mag_gain(const Vec3& gyr, const Vec3& mag, const Vec3& mag_earth) {
+double VqfFilter::mag_gain(const Vec3& gyr, const Vec3& mag_earth) {
   State& s = state_;
   if (params_.mag_disturbance_rejection == 0.0) return k_mag_;
-  const double norm = mag.norm();
+  const double norm = mag_earth.norm();
   const double dip = -std::asin(std::clamp(mag_earth.z() / norm, -1.0, 1.0));  // positive downwards
   const Eigen::Vector2d cur = low_pass(mag_lp_, s.mag_norm_dip_lp, Eigen::Vector2d(norm, dip));
   const double th_norm = params_.mag_norm_threshold, th_dip = deg_to_rad(params_.mag_dip_threshold_deg);
@@ -273,7 +316,7 @@ double VqfFilter::mag_gain(const Vec3& gyr, const Vec3& mag, const Vec3& mag_ear
   };
 
   if (agrees(s.mag_ref_norm_uT, s.mag_ref_dip_rad)) {
-    s.mag_undisturbed_time_s += ts_;
+    s.mag_undisturbed_time_s += ts_correction_;
     if (s.mag_undisturbed_time_s >= params_.mag_min_undisturbed_time_s) {
       s.mag_disturbed = false;
       s.mag_ref_norm_uT += k_mag_ref_ * (cur.x() - s.mag_ref_norm_uT);
@@ -288,7 +331,7 @@ double VqfFilter::mag_gain(const Vec3& gyr, const Vec3& mag, const Vec3& mag_ear
     // A field is homogeneous only if it stays the same while turning; the
     // first reference needs no turn: there is nothing better yet.
     const bool first = s.mag_ref_norm_uT == 0.0;
-    if (first || (gyr - s.bias_rad_s).norm() >= deg_to_rad(params_.mag_new_min_gyr_dps)) s.mag_candidate_time_s += ts_;
+    if (first || (gyr - s.bias_rad_s).norm() >= deg_to_rad(params_.mag_new_min_gyr_dps)) s.mag_candidate_time_s += ts_correction_;
     s.mag_candidate_norm_uT += k_mag_ref_ * (cur.x() - s.mag_candidate_norm_uT);
     s.mag_candidate_dip_rad += k_mag_ref_ * (cur.y() - s.mag_candidate_dip_rad);
     const double needed = first ? params_.mag_new_first_time_s : params_.mag_new_time_s;
@@ -305,11 +348,11 @@ double VqfFilter::mag_gain(const Vec3& gyr, const Vec3& mag, const Vec3& mag_ear
   }
 
   if (!s.mag_disturbed) {
-    s.mag_reject_time_s = std::max(s.mag_reject_time_s - params_.mag_rejection_factor * ts_, 0.0);
+    s.mag_reject_time_s = std::max(s.mag_reject_time_s - params_.mag_rejection_factor * ts_correction_, 0.0);
     return k_mag_;
   }
   if (s.mag_reject_time_s <= params_.mag_max_rejection_time_s) {
-    s.mag_reject_time_s += ts_;
+    s.mag_reject_time_s += ts_correction_;
     return 0.0;
   }
   return k_mag_ / params_.mag_rejection_factor;
@@ -319,17 +362,24 @@ double VqfFilter::mag_gain(const Vec3& gyr, const Vec3& mag, const Vec3& mag_ear
 // offset through a first-order low pass [VQF, heading correction]. At start-up the gain
 // is 1, 1/2, 1/3, ...: the running mean of the first offsets, until it
 // falls below the steady gain.
-void VqfFilter::mag_step(const Vec3& gyr, const Vec3& mag) {
+void VqfFilter::mag_step(const Vec3& gyr, const Vec3& mag, const Quat& q6) {
   State& s = state_;
   s.mag_seen = true;
-  const Quat q6 = quat6d();
-  double k = mag_gain(gyr, mag, q6 * mag);
+  if (s.mag_samples_to_skip > 0) {  // correction_divider: a step every N field samples, the first at once
+    --s.mag_samples_to_skip;
+    return;
+  }
+  s.mag_samples_to_skip = divider_ - 1;
+  const Vec3 mag_earth = q6 * mag;  // in E'
+  double k = mag_gain(gyr, mag_earth);
   if (s.k_mag_init != 0.0) {
     k = std::max(k, s.k_mag_init);
     s.k_mag_init = s.k_mag_init / (s.k_mag_init + 1.0);
     if (s.k_mag_init < k_mag_) s.k_mag_init = 0.0;
   }
-  s.delta_rad = wrap_pi(s.delta_rad + k * wrap_pi(heading_residual_rad(q6, mag) - s.delta_rad));
+  // heading_residual_rad's angle, from the field already in E'
+  s.delta_rad = wrap_pi(s.delta_rad + k * wrap_pi(std::atan2(mag_earth.x(), mag_earth.y()) - s.delta_rad));
+  heading_quat_ = about_z(s.delta_rad);
 }
 
 Result<VqfParams> vqf_params(const ParamMap& values) {

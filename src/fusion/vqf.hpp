@@ -24,7 +24,8 @@
 // one needs (at start-up there is nothing better); no motion-bias update
 // while the accelerometer low pass still averages its first samples; the
 // vertical bias pseudo-measurement's noise is the horizontal one divided by
-// bias_vertical_forgetting_factor; and output_lead_s (default 0) is ours.
+// bias_vertical_forgetting_factor; output_lead_s and correction_divider
+// (defaults 0 and 1: the paper's filter) are ours.
 #pragma once
 
 #include <cstdint>
@@ -72,6 +73,14 @@ struct VqfParams {
   // lag the motion (its internal low pass's group delay). 0: the paper's
   // output. The state is never predicted, only what update() returns.
   double output_lead_s = 0.0;
+  // Not in the paper: the bias estimation and the heading correction run
+  // once every this many samples (1: every sample, the paper), each with its
+  // gains, low passes and times designed for that longer step; the
+  // inclination corrections of the samples between are summed into the
+  // bias measurement, so none is lost. Both estimate quantities that change
+  // over seconds (tau_acc, tau_mag, the bias), and together they are 60 %
+  // of an update's cost.
+  double correction_divider = 1.0;
 };
 
 // A 2nd-order Butterworth low pass's memory (direct form II transposed).
@@ -100,6 +109,11 @@ struct VqfState {
   Mat3 bias_p = Mat3::Zero();
   LowPassState<9> motion_r_lp;       // low-passed rotation matrix S → E′ (column-major)
   LowPassState<2> motion_rb_lp;      // low-passed horizontal part of R·bias
+  // the bias step's window (correction_divider samples)
+  int bias_window_samples = 0;
+  Eigen::Vector2d bias_window_correction = Eigen::Vector2d::Zero();  // Σ of the horizontal low-passed a in E'
+  bool bias_window_startup = false;  // a sample of the window came while the accelerometer low pass started
+  int mag_samples_to_skip = 0;       // field samples until the next heading step
   // rest detection
   bool rest = false;
   double rest_time_s = 0.0;
@@ -141,7 +155,7 @@ class VqfFilter final : public OrientationFilter {
   const Params& params() const { return params_; }
   double sample_period_s() const { return ts_; }
   const State& state() const { return state_; }
-  void restore(const State& state) { state_ = state; }
+  void restore(const State& state);
   Quat quat6d() const { return state_.acc_quat * state_.gyr_quat; }  // heading from the gyro alone
   Quat quat9d() const;
 
@@ -154,17 +168,20 @@ class VqfFilter final : public OrientationFilter {
   void rest_detection(const Vec3& gyr, const Vec3& acc);
   void gyro_step(const Vec3& gyr);
   void acc_step(const Vec3& acc);
-  void bias_step(const Vec3& acc_earth, bool acc_filter_running);
-  double mag_gain(const Vec3& gyr, const Vec3& mag, const Vec3& mag_earth);
-  void mag_step(const Vec3& gyr, const Vec3& mag);
+  void bias_step(const Quat& q6);  // q6: quat6d() after this sample's corrections
+  double mag_gain(const Vec3& gyr, const Vec3& mag_earth);
+  void mag_step(const Vec3& gyr, const Vec3& mag, const Quat& q6);
   uint32_t flags() const;
 
   Params params_;
   double ts_;
-  LowPass acc_lp_, rest_lp_, mag_lp_;
+  double ts_correction_;  // the bias and heading steps' period: correction_divider × ts_
+  int divider_;
+  LowPass acc_lp_, rest_lp_, bias_lp_, mag_lp_;
   double k_mag_ = 0.0, k_mag_ref_ = 0.0;
   double bias_v_ = 0.0, bias_w_motion_ = 0.0, bias_w_vertical_ = 0.0, bias_w_rest_ = 0.0, bias_p0_ = 0.0;
   State state_;
+  Quat heading_quat_ = Quat::Identity();  // about_z(state_.delta_rad): the sin and cos only when δ moves
 };
 
 // VqfParams from values by key over the defaults (the registry's keys):

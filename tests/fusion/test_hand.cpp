@@ -197,9 +197,13 @@ TEST(EkfByHand, GateSkipsTheGravityUpdate) {
 
 TEST(Geometry, RotationVectorIsExactAtAnyAngle) {
   const Vec3 axis = Vec3(1.0, -2.0, 2.0) / 3.0;
-  for (double angle : {1e-14, 1e-6, 0.5, 3.0}) {
+  // Below 0.5 rad the series, above it sin and cos: each component within a
+  // few roundings of Eigen's AngleAxis (its own sin and cos), on both sides.
+  for (double angle : {1e-14, 1e-6, 0.01, 0.349, 0.4999999, 0.5, 0.5000001, 3.0}) {
     const Quat q = quat_from_rotation_vector(axis * angle);
-    EXPECT_LT(q.angularDistance(Quat(Eigen::AngleAxisd(angle, axis))), 1e-15) << angle;
+    const Quat truth(Eigen::AngleAxisd(angle, axis));
+    EXPECT_LT(q.angularDistance(truth), 1e-15) << angle;
+    EXPECT_LT((q.coeffs() - truth.coeffs()).cwiseAbs().maxCoeff(), 4e-16) << angle;
     EXPECT_NEAR(q.norm(), 1.0, 1e-15);
   }
 }

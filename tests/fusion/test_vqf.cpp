@@ -28,6 +28,16 @@ constexpr double kDuration_s = 40.0;
 constexpr uint64_t kSeed = 7;
 const Vec3 kBias = Vec3(0.6, -0.4, 0.3) * kRadPerDeg;  // inside the paper's 2 °/s clip
 
+// correction_divider 1 (the paper) and 6 (the bias and heading steps every
+// sixth sample, as src/eval/vqf_broad.toml runs): the same bounds hold.
+constexpr double kDividers[] = {1.0, 6.0};
+
+VqfParams divided(double divider) {
+  VqfParams p;
+  p.correction_divider = divider;
+  return p;
+}
+
 VqfFilter make(const VqfParams& p = {}) {
   auto f = VqfFilter::create(p, 1.0 / kRate_hz);
   EXPECT_TRUE(f.ok()) << f.error().to_string();
@@ -41,14 +51,16 @@ EmulatedRun biased_turns(bool with_mag, uint64_t seed = kSeed) {
 // Worst of seeds 1..20 from 5 s: 9D total rms 0.246° max 0.392°, inclination
 // rms 0.097° max 0.272°; 6D the same inclination (the field never touches it).
 TEST(Vqf, ConvergesOnTheTurnsWithABiasedGyro) {
+  for (double divider : kDividers)
   for (bool with_mag : {true, false}) {
+    SCOPED_TRACE(divider);
     const EmulatedRun run = biased_turns(with_mag);
-    VqfFilter f = make();
+    VqfFilter f = make(divided(divider));
     const auto est = run_filter(f, run);
     const ErrorStats incl = error_stats(run, est, 5.0, inclination_error_rad);
     const ErrorStats total = error_stats(run, est, 5.0, total_error_rad);
-    std::printf("vqf %s from 5 s: total rms %.3f max %.3f, inclination rms %.3f max %.3f deg\n", with_mag ? "9D" : "6D",
-                total.rms_deg, total.max_deg, incl.rms_deg, incl.max_deg);
+    std::printf("vqf %s, divider %.0f, from 5 s: total rms %.3f max %.3f, inclination rms %.3f max %.3f deg\n",
+                with_mag ? "9D" : "6D", divider, total.rms_deg, total.max_deg, incl.rms_deg, incl.max_deg);
     EXPECT_LT(incl.rms_deg, 0.15);
     EXPECT_LT(incl.max_deg, 0.4);
     if (with_mag) {
@@ -69,13 +81,17 @@ TEST(Vqf, RecoversTheBiasAtRest) {
   auto still = std::make_shared<sim::StaticMotion>(sim::attitude_from_euler_deg(10, -20, 30));
   const Vec3 bias = Vec3(1.5, -1.0, 0.5) * kRadPerDeg;
   const EmulatedRun run = emulate(still, 20.0, kRate_hz, true, calibrated_errors(bias, false), kSeed);
-  VqfFilter f = make();
-  const auto est = run_filter(f, run);
-  EXPECT_EQ(est[100].flags & kAtRest, 0u);                 // 1 s: not yet
-  EXPECT_NE(est[300].flags & kAtRest, 0u);                 // 3 s: at rest
-  const Vec3 err_dps = (est.back().gyro_bias_rad_s - bias) * kDegPerRad;
-  std::printf("vqf bias at rest after 20 s: error (%+.4f, %+.4f, %+.4f) deg/s\n", err_dps.x(), err_dps.y(), err_dps.z());
-  EXPECT_LT(err_dps.cwiseAbs().maxCoeff(), 0.045);
+  for (double divider : kDividers) {
+    SCOPED_TRACE(divider);
+    VqfFilter f = make(divided(divider));
+    const auto est = run_filter(f, run);
+    EXPECT_EQ(est[100].flags & kAtRest, 0u);  // 1 s: not yet
+    EXPECT_NE(est[300].flags & kAtRest, 0u);  // 3 s: at rest
+    const Vec3 err_dps = (est.back().gyro_bias_rad_s - bias) * kDegPerRad;
+    std::printf("vqf bias at rest after 20 s, divider %.0f: error (%+.4f, %+.4f, %+.4f) deg/s\n", divider, err_dps.x(),
+                err_dps.y(), err_dps.z());
+    EXPECT_LT(err_dps.cwiseAbs().maxCoeff(), 0.045);
+  }
   VqfParams no_rest;
   no_rest.rest_bias_estimation = 0.0;
   no_rest.motion_bias_estimation = 0.0;
@@ -104,7 +120,9 @@ TEST(Vqf, RejectsAMagneticDisturbance) {
     }
     return worst;
   };
-  VqfFilter f = make();
+  for (double divider : kDividers) {
+  SCOPED_TRACE(divider);
+  VqfFilter f = make(divided(divider));
   const auto est = run_filter(f, run);
   size_t rejecting = 0, disturbed = 0;
   for (size_t i = 0; i < est.size(); ++i) {
@@ -118,16 +136,45 @@ TEST(Vqf, RejectsAMagneticDisturbance) {
     }
   }
   const double during = worst_in(est, 12.0, 30.0), after = worst_in(est, 35.0, 40.0);
-  VqfParams trusting;
+  VqfParams trusting = divided(divider);
   trusting.mag_disturbance_rejection = 0.0;
   VqfFilter g = make(trusting);
   const double without = worst_in(run_filter(g, run), 12.0, 30.0);
-  std::printf("vqf with a magnet 12..30 s: worst error %.3f deg rejected (%.3f deg after), %.3f deg not\n", during,
-              after, without);
+  std::printf("vqf with a magnet 12..30 s, divider %.0f: worst error %.3f deg rejected (%.3f deg after), %.3f deg not\n",
+              divider, during, after, without);
   EXPECT_EQ(rejecting, disturbed);
   EXPECT_LT(during, 1.5);
   EXPECT_LT(after, 0.85);
   EXPECT_GT(without, 10.0);
+  }
+}
+
+// The divided steps really are divided: with correction_divider 6 the bias
+// estimate and the heading offset move on one sample in six, each kind on
+// its own phase (the heading at once on the first field sample, the bias
+// when its first window of 6 is full), and the inclination on every sample.
+TEST(Vqf, TheDividerRunsTheBiasAndHeadingStepsOnOneSampleInN) {
+  const EmulatedRun run = biased_turns(true);
+  VqfFilter f = make(divided(6.0));
+  size_t bias_moves = 0, heading_moves = 0, tilt_moves = 0, steps = 0;
+  for (size_t i = 0; i < run.samples.size(); ++i) {
+    const VqfState before = f.state();
+    f.update(run.samples[i]);
+    const VqfState& after = f.state();
+    if (after.bias_rad_s != before.bias_rad_s || after.bias_p != before.bias_p) {
+      ++bias_moves;
+      EXPECT_EQ(i % 6, 5u) << i;
+    }
+    if (after.delta_rad != before.delta_rad) {
+      ++heading_moves;
+      EXPECT_EQ(i % 6, 0u) << i;
+    }
+    tilt_moves += after.acc_quat.coeffs() != before.acc_quat.coeffs();
+    ++steps;
+  }
+  EXPECT_GT(bias_moves, steps / 6 - 2);  // every window after the low pass's start-up moves the bias
+  EXPECT_GT(heading_moves, steps / 6 - 2);
+  EXPECT_GT(tilt_moves, steps - 2);
 }
 
 // Forwards and backwards: the lag errors of the two passes cancel. With a
@@ -166,6 +213,17 @@ TEST(Vqf, ParameterErrorsNameTheParameter) {
   auto n = VqfFilter::create(fast, 0.01);
   ASSERT_FALSE(n.ok());
   EXPECT_NE(n.error().message.find("mag_current_tau_s"), std::string::npos) << n.error().message;
+  VqfParams fraction;
+  fraction.correction_divider = 2.5;
+  auto d = VqfFilter::create(fraction, 0.01);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().message.find("correction_divider = 2.5"), std::string::npos) << d.error().message;
+  // Every 16 samples at 100 Hz the field-norm low pass (4.5 Hz) is above that step's Nyquist (3.1 Hz).
+  auto slow = VqfFilter::create(divided(16.0), 0.01);
+  ASSERT_FALSE(slow.ok());
+  EXPECT_NE(slow.error().message.find("mag_current_tau_s"), std::string::npos) << slow.error().message;
+  EXPECT_NE(slow.error().message.find("correction_divider"), std::string::npos) << slow.error().message;
+  EXPECT_TRUE(VqfFilter::create(divided(8.0), 0.01).ok());
   auto u = vqf_params({{"tau_accel", 3.0}});
   ASSERT_FALSE(u.ok());
   EXPECT_NE(u.error().message.find("tau_accel"), std::string::npos);
