@@ -106,7 +106,9 @@ Result<RecordingReader> RecordingReader::parse(std::span<const uint8_t> file, co
   const uint64_t size = file.size();
   // --- preamble
   const size_t magic_seen = std::min<size_t>(file.size(), codec::kMagic.size());
-  if (std::memcmp(file.data(), codec::kMagic.data(), magic_seen) != 0 || size == 0)
+  // size first: an empty span's data() may be null, and memcmp(nullptr, .., 0) is undefined (C17 7.24.1p2;
+  // UBSan's nonnull-attribute check, found by fuzz/fuzz_recording on a one-byte input).
+  if (size == 0 || std::memcmp(file.data(), codec::kMagic.data(), magic_seen) != 0)
     return file_error(ErrorKind::Parse, name,
                       "not an imulab recording: bytes 0-" + std::to_string(std::max<size_t>(magic_seen, 1) - 1) +
                           " are " + (size == 0 ? std::string("absent (empty file)") : hex_bytes(file.first(magic_seen))) +

@@ -8,6 +8,7 @@
 #include "calib/csv_import.hpp"
 #include "eval/evaluate.hpp"
 #include "fusion/registry.hpp"
+#include "record/reader.hpp"
 #include "sim/stick.hpp"
 
 namespace imulab {
@@ -65,6 +66,16 @@ TEST(FuzzRegression, CsvFieldWithALoneCarriageReturn) {
   auto r = calib::parse_xyz_csv("x,y,z\n1,2,3\n9;71\r5,-174,-90\n", "fuzz.csv", o);
   ASSERT_FALSE(r);
   expect_one_line(r.error());
+}
+
+// fuzz.recording, crash-3c7923f1: an empty file (the harness's mode byte
+// alone). Its span has a null data(), which went to memcmp: undefined
+// behaviour, caught by the sanitized builds (label asan) and the fuzzer.
+TEST(FuzzRegression, EmptyRecording) {
+  auto r = record::RecordingReader::parse(std::span<const uint8_t>(), "empty.imu");
+  ASSERT_FALSE(r);
+  expect_one_line(r.error());
+  EXPECT_NE(r.error().to_string().find("empty file"), std::string::npos) << r.error().to_string();
 }
 
 }  // namespace
