@@ -1,5 +1,8 @@
 #include "record/codec.hpp"
 
+#include <limits>
+#include <type_traits>
+
 #include <zlib.h>
 
 #include <bit>
@@ -191,6 +194,31 @@ Result<std::vector<uint8_t>> encode_header(const Header& h) {
   return std::vector<uint8_t>(text.begin(), text.end());
 }
 
+namespace {
+
+// An integer member read exactly: nlohmann's get<T>() casts a float or an
+// out-of-range integer with static_cast, undefined behaviour for a float
+// beyond T's range (C++20 [conv.fpint]; UBSan under fuzz/fuzz_recording saw
+// 1.9e23 as a seed). A header written by this program holds exact integers.
+template <typename T>
+T exact_integer(const nlohmann::json& v, const char* member) {
+  if (v.is_number_unsigned()) {
+    const auto u = v.get<uint64_t>();
+    if (u <= static_cast<uint64_t>(std::numeric_limits<T>::max())) return static_cast<T>(u);
+  } else if (v.is_number_integer()) {
+    const auto i = v.get<int64_t>();
+    if (std::is_signed_v<T> ? i >= static_cast<int64_t>(std::numeric_limits<T>::min()) : i >= 0) {
+      if (i < 0 || static_cast<uint64_t>(i) <= static_cast<uint64_t>(std::numeric_limits<T>::max())) return static_cast<T>(i);
+    }
+  }
+  throw nlohmann::json::other_error::create(
+      501, std::string(member) + " is not an integer in [" + std::to_string(std::numeric_limits<T>::min()) + ", " +
+               std::to_string(std::numeric_limits<T>::max()) + "]: " + v.dump(),
+      &v);
+}
+
+}  // namespace
+
 Result<Header> decode_header(std::span<const uint8_t> payload) {
   using nlohmann::json;
   Header h;
@@ -201,13 +229,13 @@ Result<Header> decode_header(std::span<const uint8_t> payload) {
     h.software_version = j.at("software_version").get<std::string>();
     h.host_name = j.at("host_name").get<std::string>();
     h.start_time_utc = j.at("start_time_utc").get<std::string>();
-    h.start_monotonic_ns = j.at("start_monotonic_ns").get<int64_t>();
+    h.start_monotonic_ns = exact_integer<int64_t>(j.at("start_monotonic_ns"), "start_monotonic_ns");
     h.calibration_id = j.at("calibration").at("id").get<std::string>();
     h.calibration_toml = j.at("calibration").at("toml").get<std::string>();
     const json& emu = j.at("emulator");
     if (!emu.is_null()) {
       h.emulated = true;
-      h.emulator_seed = emu.at("seed").get<uint64_t>();
+      h.emulator_seed = exact_integer<uint64_t>(emu.at("seed"), "emulator.seed");
       h.scenario_toml = emu.at("scenario_toml").get<std::string>();
     }
     for (const json& c : j.at("chips")) {
@@ -219,12 +247,13 @@ Result<Header> decode_header(std::span<const uint8_t> payload) {
       chip.part = c.at("part").get<std::string>();
       chip.chip_id = c.at("chip_id").get<std::string>();
       chip.bus = c.at("bus").get<std::string>();
-      chip.address = c.at("address").get<uint16_t>();
+      chip.address = exact_integer<uint16_t>(c.at("address"), "chip address");
       chip.lsb_per_unit = c.at("lsb_per_unit").get<std::array<double, 3>>();
       chip.output_rate_hz = c.at("output_rate_hz").get<double>();
       for (const json& r : c.at("registers")) {
         if (!r.is_array() || r.size() != 2) return bad_payload("header: a register entry is not [address, value]");
-        chip.registers.emplace_back(r.at(0).get<uint8_t>(), r.at(1).get<uint8_t>());
+        chip.registers.emplace_back(exact_integer<uint8_t>(r.at(0), "register address"),
+                                    exact_integer<uint8_t>(r.at(1), "register value"));
       }
       h.chips.push_back(std::move(chip));
     }

@@ -8,6 +8,7 @@
 #include "calib/csv_import.hpp"
 #include "eval/evaluate.hpp"
 #include "fusion/registry.hpp"
+#include "record/codec.hpp"
 #include "record/reader.hpp"
 #include "sim/stick.hpp"
 
@@ -76,6 +77,30 @@ TEST(FuzzRegression, EmptyRecording) {
   ASSERT_FALSE(r);
   expect_one_line(r.error());
   EXPECT_NE(r.error().to_string().find("empty file"), std::string::npos) << r.error().to_string();
+}
+
+// fuzz.recording (long run), crash-4e5d2374: a header whose emulator seed
+// is 1.9e23, a float beyond uint64_t, which nlohmann's get<uint64_t>() cast
+// with undefined behaviour. Same for every integer member.
+TEST(FuzzRegression, HeaderIntegersOutOfRange) {
+  record::Header h = record::header_for_now();
+  h.emulated = true;
+  h.emulator_seed = 7;
+  auto encoded = record::codec::encode_header(h);
+  ASSERT_TRUE(encoded) << encoded.error().to_string();
+  const std::string good(encoded->begin(), encoded->end());
+  ASSERT_TRUE(record::codec::decode_header(*encoded));
+  const auto pos = good.find("\"seed\":7");
+  ASSERT_NE(pos, std::string::npos) << good;
+  for (const char* seed : {"1.88889e+23", "-1", "7.5", "300000000000000000000"}) {
+    std::string bad = good;
+    bad.replace(pos, 8, std::string("\"seed\":") + seed);
+    const std::vector<uint8_t> bytes(bad.begin(), bad.end());
+    auto r = record::codec::decode_header(bytes);
+    ASSERT_FALSE(r) << seed;
+    expect_one_line(r.error());
+    EXPECT_NE(r.error().to_string().find("emulator.seed is not an integer"), std::string::npos) << r.error().to_string();
+  }
 }
 
 }  // namespace
