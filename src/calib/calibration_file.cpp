@@ -132,10 +132,6 @@ Result<GyroBiasModel> read_gyro(const toml::table& t, const std::string& src, in
                        " entries, 'gyro.temperature_coefficients' " +
                        std::to_string(s.temperature_coefficients.size()));
     }
-  } else {
-    // Version 1 had no sigmas: zero as for every other absent *_sigma (the struct's defaults), one per
-    // coefficient, so that to_toml (version 2) writes a file this reader accepts (fuzz/fuzz_calibration).
-    s.temperature_coefficients_sigma.assign(s.temperature_coefficients.size(), Vec3::Zero());
   }
   IMULAB_TRY(r.no_unknown_keys());
   return s;

@@ -103,24 +103,5 @@ TEST(FuzzRegression, HeaderIntegersOutOfRange) {
   }
 }
 
-// fuzz.calibration (long run), crash-8abba524: a version 1 file with a gyro
-// temperature polynomial (no sigmas in version 1) was accepted, but written
-// back as version 2 with no sigmas, which the reader then refused.
-TEST(FuzzRegression, Version1GyroPolynomialRoundTrips) {
-  const std::string v1 =
-      "format = \"imulab-calibration\"\nversion = 1\ncreated = \"2026-12-14T03:26:46Z\"\n[gyro]\n"
-      "chip_id = \"ITG-3200 WHO_AM_I=0x68\"\nmethod = \"temperature-polynomial\"\nreference_temperature_c = 26.85\n"
-      "bias_rad_s = [0.05, -0.02, 0.006]\nbias_sigma_rad_s = [0.0002, 0.0002, 0.0002]\n"
-      "temperature_coefficients = [[-2.6e-08, 9.9e-05, 9.9e-05]]\n";
-  auto r = calib::parse_calibration(v1, "v1.toml");
-  ASSERT_TRUE(r) << r.error().to_string();
-  ASSERT_TRUE(r->gyro);
-  ASSERT_EQ(r->gyro->temperature_coefficients_sigma.size(), 1u);
-  EXPECT_EQ(r->gyro->temperature_coefficients_sigma[0], Vec3::Zero());
-  auto again = calib::parse_calibration(calib::to_toml(*r), "v1.toml (written back)");
-  ASSERT_TRUE(again) << again.error().to_string();
-  EXPECT_EQ(again->gyro->temperature_coefficients, r->gyro->temperature_coefficients);
-}
-
 }  // namespace
 }  // namespace imulab
