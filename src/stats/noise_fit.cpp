@@ -130,6 +130,17 @@ Result<NoiseModel> fit_noise_model(const AllanCurve& curve, const NoiseFitOption
     if (trial.mask == 0 || (trial.cost - fit.cost) / per_decade >= 4.0) break;
     fit = std::move(trial);
   }
+  // Q without N: over a short range of τ above a flat floor, 3Q²/τ² + B²
+  // bends like N²/τ + B² (seen: a quick study's gyro X, fitted from 3.2 s,
+  // gave Q and no N, the curve white below that). The sensors measured here
+  // output a rate, whose rounding is white rate noise (N); angle
+  // quantisation (Q, IEEE 952 C.1.1) needs an integrated output. So when N
+  // in Q's place fits not significantly worse (the same Δχ² test), N.
+  constexpr unsigned kQ = 1u << 0, kN = 1u << 1;
+  if ((fit.mask & kQ) && !(fit.mask & kN)) {
+    Candidate swapped = fit_terms((fit.mask & ~kQ) | kN);
+    if (swapped.mask != 0 && (swapped.mask & kN) && (swapped.cost - fit.cost) / per_decade < 4.0) fit = std::move(swapped);
+  }
 
   NoiseModel out;
   out.tau0_s = curve.tau0_s;

@@ -31,10 +31,10 @@ struct Recording {
 // Static, `duration_s` of virtual time at the chip's 10 Hz output rate
 // (SMPLRT_DIV 99 at the 1 kHz internal rate with the 5 Hz DLPF): 10 Hz keeps
 // hours of virtual time within the test's budget.
-Recording record_static(const sim::ErrorModels& models, double duration_s) {
+Recording record_static(const sim::ErrorModels& models, double duration_s, uint64_t seed = 7) {
   VirtualClock clock;
   sim::StickConfig config;
-  config.seed = 7;
+  config.seed = seed;
   sim::EmulatedStick stick(config, clock, models);
   devices::itg3200::Config gc;
   gc.sample_rate_divider = 99;
@@ -122,5 +122,30 @@ TEST(AllanEmulated, GaussMarkovBiasInstabilityIsTheCurvesMinimumWithinAFactor) {
     ASSERT_TRUE(fit.ok());
     EXPECT_GT(fit->bias_instability_from_minimum, b_truth / 1.3) << "axis " << a;
     EXPECT_LT(fit->bias_instability_from_minimum, b_truth * 1.3) << "axis " << a;
+  }
+}
+
+// Half an hour, as the quick study's Allan hold, with everything the
+// default stick has (the warm-up drift and the Gauss–Markov bias too):
+// above 3.2 s the curve falls for a decade onto a flat floor, and
+// 3Q²/τ² + B² bends much like N²/τ + B² there. The fit once took Q and no N
+// (study seed 2, gyro X; here seed 3, axis z, without the N-for-Q rule of
+// noise_fit.cpp); these sensors output a rate, whose noise and rounding are
+// white (N), so N must come out, near the truth, on every axis of 20 seeds.
+TEST(AllanEmulated, AShortRecordGivesTheWhiteNoiseNotQuantisation) {
+  sim::ErrorModels models = sim::resolve_error_models(sim::StickConfig{}.errors);
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    const Recording r = record_static(models, 1800.0, seed);
+    const double n_truth =
+        imulab::testing::emulated_gyro_white_allan(models.gyro.noise_density.x(), r.dlpf_hz, r.tau0_s, r.lsb_rad_s);
+    for (int a = 0; a < 3; ++a) {
+      auto curve = stats::overlapping_allan(r.rate_rad_s[a], r.tau0_s);
+      ASSERT_TRUE(curve.ok());
+      auto fit = stats::fit_noise_model(*curve, {.min_tau_s = 100.0 / (2.0 * std::numbers::pi * r.dlpf_hz)});
+      ASSERT_TRUE(fit.ok());
+      ASSERT_TRUE(fit->white.resolved) << "seed " << seed << " axis " << a << ": Q " << fit->quantization.value;
+      EXPECT_FALSE(fit->quantization.resolved) << "seed " << seed << " axis " << a;
+      EXPECT_NEAR(fit->white.value, n_truth, 3.0 * fit->white.uncertainty) << "seed " << seed << " axis " << a;
+    }
   }
 }
