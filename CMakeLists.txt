@@ -33,7 +33,7 @@ add_subdirectory(src/sim)
 add_subdirectory(src/devices)
 add_subdirectory(src/preload)
 # Later layers: each folder one CMake target (added as they land).
-foreach(layer estimation calib fusion runtime record replay processing stats eval report study serve iio)
+foreach(layer estimation calib fusion runtime record mqtt replay processing stats eval report study serve iio)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${layer}/CMakeLists.txt)
     add_subdirectory(src/${layer})
   endif()
