@@ -40,6 +40,21 @@ foreach(layer estimation calib fusion runtime record mqtt replay processing stat
 endforeach()
 add_subdirectory(web)  # the browser front ends, embedded (imulab_web_assets)
 add_subdirectory(apps/imulab)
+# The installable C++ library: headers, static libraries, the CMake package
+# imulab::imulab and imulab.pc (cmake/ImulabInstall.cmake), after every library.
+include(${PROJECT_SOURCE_DIR}/cmake/ImulabInstall.cmake)
+# The Python module imulab (python/README.md), on by default with pybind11.
+# Debian's Python, where python3-pybind11 and python3-numpy live (a pyenv
+# or venv python3 earlier on PATH has neither); -DPython_EXECUTABLE=… wins.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the imulab module is built for")
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(Python 3 COMPONENTS Interpreter Development.Module QUIET)
+if(Python_FOUND)
+  find_package(pybind11 2.6 CONFIG QUIET)
+endif()
+option(IMULAB_PYTHON "Build the Python module imulab (python/, pybind11)" ${pybind11_FOUND})
 if(IMULAB_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
@@ -54,4 +69,10 @@ if(IMULAB_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
+  add_subdirectory(examples)  # the installed library consumed by another project
+endif()
+
+# After enable_testing(): python/ registers its pytest run.
+if(IMULAB_PYTHON AND EXISTS ${PROJECT_SOURCE_DIR}/python/CMakeLists.txt)
+  add_subdirectory(python)
 endif()

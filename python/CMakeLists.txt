@@ -1,0 +1,25 @@
+# The Python module imulab (README.md here): imulab/_imulab*.so (pybind11
+# over the C++ libraries) and imulab/__init__.py, laid out in
+# ${build}/python/imulab so PYTHONPATH=${build}/python imports it from the
+# build tree; `cmake --install` puts the package in
+# ${prefix}/lib/python3/dist-packages (on Debian's sys.path for /usr/local).
+pybind11_add_module(imulab_python MODULE src/module.cpp)
+target_link_libraries(imulab_python PRIVATE imulab_core imulab_fusion imulab_calib imulab_record imulab_sim imulab_stats)
+set(IMULAB_PYTHON_PACKAGE_DIR ${PROJECT_BINARY_DIR}/python/imulab)
+set_target_properties(imulab_python PROPERTIES OUTPUT_NAME _imulab LIBRARY_OUTPUT_DIRECTORY ${IMULAB_PYTHON_PACKAGE_DIR})
+# The pure-Python part, copied beside the extension at each build.
+add_custom_command(TARGET imulab_python POST_BUILD
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/imulab/__init__.py
+          ${IMULAB_PYTHON_PACKAGE_DIR}/__init__.py)
+
+set(IMULAB_PYTHON_INSTALL_DIR lib/python3/dist-packages/imulab CACHE STRING
+    "Where cmake --install puts the Python package, relative to the prefix")
+install(TARGETS imulab_python LIBRARY DESTINATION ${IMULAB_PYTHON_INSTALL_DIR} COMPONENT imulab_python)
+install(FILES imulab/__init__.py DESTINATION ${IMULAB_PYTHON_INSTALL_DIR} COMPONENT imulab_python)
+
+if(IMULAB_BUILD_TESTS)
+  add_test(NAME python.pytest
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  set_tests_properties(python.pytest PROPERTIES LABELS unit TIMEOUT 300
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;IMULAB_BIN=$<TARGET_FILE:imulab>;PYTHONDONTWRITEBYTECODE=1")
+endif()
