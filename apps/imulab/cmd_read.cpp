@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "core/units.hpp"
 #include "devices/stick/sensor_stick.hpp"
+#include "iio/iio.hpp"
 #include "runtime/stop_signal.hpp"
 #include "session.hpp"
 
@@ -19,6 +20,7 @@ struct ReadOptions {
   long count = 10;
   double period_s = 0.1;
   bool json = false;
+  bool iio_buffered = false;
 };
 
 nlohmann::json flags_json(uint32_t f) {
@@ -81,7 +83,81 @@ void print_row(Nanos t, Nanos t0, const devices::StickReading& r) {
   else std::printf(" %6s\n", "-");
 }
 
+// --bus iio: the kernel's drivers own the chips; the same lines from the
+// IIO sysfs files (one-shot) or the buffered scans (--iio-buffered), stamped
+// on CLOCK_MONOTONIC like the i2c drivers' samples.
+int run_read_iio(const ReadOptions& o) {
+  iio::Paths paths{o.bus.iio_sysfs_root, o.bus.iio_dev_root};
+  auto stick = iio::open_stick(paths);
+  if (!stick) return report_failure("read", stick.error());
+  for (const auto& n : stick->notes) std::fprintf(stderr, "imulab read: %s\n", n.c_str());
+  std::string which;
+  for (const auto& s : stick->sensors) which += (which.empty() ? "" : ", ") + s.name() + " at " + s.dir();
+  std::fprintf(stderr, "imulab: bus: the kernel's IIO drivers under %s (%s; %s)\n", paths.sysfs_root.c_str(),
+               which.c_str(), o.iio_buffered ? "buffered" : "one-shot sysfs reads");
+  MonotonicClock clock;
+  // The kernel stamps scans on CLOCK_MONOTONIC once start_buffer asks for
+  // it, the clock's own epoch 0: no offset.
+  if (o.iio_buffered)
+    for (auto& s : stick->sensors)
+      if (auto st = s.start_buffer(128); !st) return report_failure("read", st.error());
+  auto signals = runtime::ScopedStopSignals::install();
+  if (!signals) return report_failure("read", signals.error());
+  if (!o.json) print_header();
+  devices::StickReading r;
+  const auto put = [&r](const devices::SensorSample& x) {
+    switch (x.sensor) {
+      case devices::SensorId::Accel: r.accel = {x.sample, true}; break;
+      case devices::SensorId::Mag: r.mag = {x.sample, true}; break;
+      case devices::SensorId::Gyro: {
+        devices::itg3200::GyroSample g;
+        g.gyro = x.sample;
+        g.rate_dps = x.sample.value * units::kDegPerRad;
+        g.temperature_c = x.temperature_c.value_or(std::nan(""));
+        r.gyro = {g, true};
+        break;
+      }
+    }
+  };
+  const Nanos period = from_seconds(o.period_s);
+  const Nanos t0 = clock.now();
+  uint64_t errors_seen = 0;
+  for (long i = 0; i < o.count && !runtime::stop_requested(); ++i) {
+    clock.sleep_until(t0 + period * i);
+    r.accel.fresh = r.mag.fresh = r.gyro.fresh = false;
+    for (auto& s : stick->sensors) {
+      std::vector<devices::SensorSample> got;
+      Status st;
+      if (o.iio_buffered) {
+        st = s.read_buffered(clock, got);
+      } else {
+        auto one = s.read_oneshot(clock);
+        if (one) got.push_back(std::move(one).value());
+        else st = std::move(one.error());
+      }
+      if (!st) {
+        std::fprintf(stderr, "imulab read: %s\n", st.error().to_string().c_str());
+        ++errors_seen;
+      }
+      for (const auto& x : got) put(x);
+    }
+    const Nanos t = clock.now();
+    if (o.json) std::cout << reading_json(i, t, t0, r).dump() << "\n";
+    else print_row(t, t0, r);
+    std::fflush(stdout);
+  }
+  if (o.iio_buffered)
+    for (auto& s : stick->sensors) (void)s.stop_buffer();
+  if (errors_seen > 0) {
+    std::fprintf(stderr, "imulab read: %llu IIO read errors during the run\n",
+                 static_cast<unsigned long long>(errors_seen));
+    return kExitDeviceError;
+  }
+  return kExitOk;
+}
+
 int run_read(const ReadOptions& o) {
+  if (o.bus.bus == "iio") return run_read_iio(o);
   auto drivers = stick_driver_config(o.drivers);
   if (!drivers) return report_failure("read", drivers.error());
   auto session = Session::open(o.bus);
@@ -160,6 +236,9 @@ void add_read_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.001, 3600.0))
       ->capture_default_str();
   cmd->add_flag("--json", o->json, "One JSON object per line (times in s from the first sample)");
+  cmd->add_flag("--iio-buffered", o->iio_buffered,
+                "--bus iio: read the buffered scans of /dev/iio:deviceN instead of the sysfs _raw files")
+      ->group("Linux hardware");
   cmd->callback([o, &exit_code] { exit_code = run_read(*o); });
 }
 

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "bus/linux_i2c_dev.hpp"
+#include "iio/auto_bus.hpp"
 #include "commands.hpp"
 #include "core/text_file.hpp"
 #include "core/units.hpp"
@@ -138,8 +139,18 @@ Result<devices::StickConfig> stick_driver_config(const DriverOptions& o) {
 
 void add_bus_options(CLI::App& cmd, BusOptions& o) {
   cmd.add_option("--bus", o.bus,
-                 "I2C adapter: /dev/i2c-N, or 'sim' for the emulated sensor stick. Default: /dev/i2c-1 "
-                 "when it exists, else sim");
+                 "I2C adapter: /dev/i2c-N, 'auto' (the first /dev/i2c-N where the probe finds the stick), "
+                 "'iio' (the kernel's own drivers, `read` only), or 'sim' for the emulated sensor stick. "
+                 "Default: /dev/i2c-1 when it exists, else sim");
+  cmd.add_option("--iio-sysfs", o.iio_sysfs_root, "--bus iio: the IIO devices' sysfs directory")
+      ->group("Linux hardware")
+      ->capture_default_str();
+  cmd.add_option("--iio-dev", o.iio_dev_root, "--bus iio: where the iio:deviceN nodes are")
+      ->group("Linux hardware")
+      ->capture_default_str();
+  cmd.add_option("--auto-adapters", o.auto_adapters, "--bus auto: the adapters to try, in order (default /dev/i2c-0..31)")
+      ->group("Linux hardware")
+      ->delimiter(',');
   cmd.add_option("--turn", o.turn,
                  "Emulated board turns about its own x, y or z axis at DPS °/s from START_S s (a turntable; "
                  "default: still), e.g. z,40,12")
@@ -203,9 +214,25 @@ Result<std::unique_ptr<Session>> Session::open(const BusOptions& o) {
     }
     if (automatic) d << ": no " << kDefaultAdapter << " here";
     s->description_ = d.str();
+  } else if (which == "iio") {
+    // The kernel's drivers own the chips: there is no I2C bus to hand out.
+    return make_error(ErrorKind::InvalidArgument,
+                      "--bus iio (the kernel's IIO drivers) is read by `imulab read`; this command talks I2C to "
+                      "the chips: give --bus /dev/i2c-N or auto (and unbind the kernel drivers)");
+  } else if (which == "auto") {
+    const auto adapters = o.auto_adapters.empty() ? iio::default_adapters() : o.auto_adapters;
+    IMULAB_TRY_ASSIGN(iio::AutoBus found,
+                      iio::find_stick_bus(adapters, [](const std::string& name) -> Result<std::unique_ptr<bus::I2cBus>> {
+                        IMULAB_TRY_ASSIGN(auto dev, bus::LinuxI2cDev::open(name));
+                        return std::unique_ptr<bus::I2cBus>(std::move(dev));
+                      }));
+    s->hardware_ = std::move(found.bus);
+    s->clock_ = std::make_unique<MonotonicClock>();
+    s->bus_ = s->hardware_.get();
+    s->description_ = s->hardware_->name() + " (--bus auto: " + found.tried.back() + ")";
   } else {
     if (which.rfind("/dev/", 0) != 0)
-      return make_error(ErrorKind::InvalidArgument, "--bus '" + which + "' must be /dev/i2c-N or sim");
+      return make_error(ErrorKind::InvalidArgument, "--bus '" + which + "' must be /dev/i2c-N, auto, iio or sim");
     IMULAB_TRY_ASSIGN(s->hardware_, bus::LinuxI2cDev::open(which));
     s->clock_ = std::make_unique<MonotonicClock>();
     s->bus_ = s->hardware_.get();
@@ -338,7 +365,17 @@ Result<processing::Processor> make_processor(const ProcessingOptions& o, double 
   p.fusion_filter = o.fusion_filter;
   if (!o.fusion_params_path.empty()) {
     IMULAB_TRY_ASSIGN(const fusion::FilterParams params, fusion::load_filter_params(o.fusion_params_path));
-    if (auto it = params.find(o.fusion_filter); it != params.end()) p.fusion_params = it->second;
+    // A file without the chosen filter's table would run it on its defaults
+    // while the user believes it tuned: refused, naming what the file has.
+    const auto it = params.find(o.fusion_filter);
+    if (it == params.end()) {
+      std::string tables;
+      for (const auto& [name, values] : params) tables += (tables.empty() ? "[" : ", [") + name + "]";
+      return make_error(ErrorKind::InvalidArgument, "--fusion-params " + o.fusion_params_path + ": no [" +
+                                                        o.fusion_filter + "] table for --fusion " + o.fusion_filter +
+                                                        " (the file has " + (tables.empty() ? "none" : tables) + ")");
+    }
+    p.fusion_params = it->second;
   }
   return processing::Processor::create(std::move(p));
 }

@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "bus/i2c_bus.hpp"
 #include "bus/trace_bus.hpp"
@@ -36,6 +37,11 @@ struct BusOptions {
   bool realtime = false;  // emulator paced by CLOCK_MONOTONIC instead of virtual time
   std::string turn;       // "AXIS,DPS[,START_S]": the emulated board turns (a turntable); "" = still
   std::string trace_path;
+  // --bus iio: the kernel's IIO tree and device nodes (injectable for tests).
+  std::string iio_sysfs_root = "/sys/bus/iio/devices";
+  std::string iio_dev_root = "/dev";
+  // --bus auto: the adapters tried, in order ("" = /dev/i2c-0 .. /dev/i2c-31).
+  std::vector<std::string> auto_adapters;
 };
 
 // How the drivers configure the chips (defaults: the thesis's, SPEC §1).
