@@ -10,10 +10,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   auto r = calib::parse_calibration(fuzz::text(data, size), "fuzz.toml");
   fuzz::check_result(r);
   if (!r) return 0;
-  // Open (issue 9 report): a version 1 gyro polynomial reads with no sigmas (tests/calib expects that),
-  // but to_toml writes version 2, whose reader wants one sigma per coefficient; the calib owner decides
-  // which side changes. Skipped here so the short CI run does not trip over it again.
-  if (r->gyro && r->gyro->temperature_coefficients_sigma.size() != r->gyro->temperature_coefficients.size()) return 0;
   auto again = calib::parse_calibration(calib::to_toml(*r), "fuzz.toml (written back)");
   if (!again) {  // what we wrote we must read: a finding, not a clear error
     std::fprintf(stderr, "fuzz: written-back calibration rejected: %s\n", again.error().to_string().c_str());

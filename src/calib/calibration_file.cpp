@@ -125,8 +125,11 @@ Result<GyroBiasModel> read_gyro(const toml::table& t, const std::string& src, in
   IMULAB_TRY(r.vec3("bias_sigma_rad_s", s.bias_sigma_rad_s, kRequired));
   IMULAB_TRY(r.vec3_list("temperature_coefficients", s.temperature_coefficients, kRequired));
   if (version >= 2) {
-    IMULAB_TRY(r.vec3_list("temperature_coefficients_sigma", s.temperature_coefficients_sigma, kRequired));
-    if (s.temperature_coefficients_sigma.size() != s.temperature_coefficients.size()) {
+    // Absent: unknown (a file rewritten from version 1, which had none);
+    // present: one per coefficient.
+    IMULAB_TRY(r.vec3_list("temperature_coefficients_sigma", s.temperature_coefficients_sigma, kOptional));
+    if (r.has("temperature_coefficients_sigma") &&
+        s.temperature_coefficients_sigma.size() != s.temperature_coefficients.size()) {
       return r.bad(*r.node("temperature_coefficients_sigma"), "temperature_coefficients_sigma",
                    "has " + std::to_string(s.temperature_coefficients_sigma.size()) +
                        " entries, 'gyro.temperature_coefficients' " +
@@ -288,7 +291,10 @@ std::string to_toml(const CalibrationFile& f) {
       o << "]\n";
     };
     list("temperature_coefficients", g.temperature_coefficients);
-    list("temperature_coefficients_sigma", g.temperature_coefficients_sigma);
+    // Unknown uncertainties (read from a version 1 file) are left out, not
+    // written as an empty list the reader would refuse.
+    if (!g.temperature_coefficients_sigma.empty() || g.temperature_coefficients.empty())
+      list("temperature_coefficients_sigma", g.temperature_coefficients_sigma);
   }
   return o.str();
 }

@@ -13,7 +13,10 @@
 // coefficient is below twice its standard uncertainty is dropped and the fit
 // repeated when that does not make the fit significantly worse (Δχ² < 4): a
 // non-negative fit otherwise hands noise to spare terms and takes it from
-// the real ones. Uncertainties: the covariance of that fit, inflated
+// the real ones. A fit left with Q and no N is tried with N in Q's place
+// and takes it when not significantly worse (the same test): the sensors
+// here output a rate, whose noise and rounding are white, and over a short
+// τ range 3Q²/τ² + B² can mimic N²/τ + B². Uncertainties: the covariance of that fit, inflated
 // by the points per decade (overlapping estimates within a decade of τ share
 // most of their data: a decade counts as one independent estimate — measured
 // on seeded white noise and random walks, this gives z-scores of rms 0.7–0.9)

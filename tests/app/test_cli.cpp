@@ -405,6 +405,20 @@ std::vector<std::string> with(std::vector<std::string> argv, const std::vector<s
   return argv;
 }
 
+// A parameter file without the chosen filter's table is refused, not run on
+// the defaults while the user believes the filter tuned.
+TEST(Cli, FusionParamsWithoutTheFiltersTableIsRefused) {
+  const std::string file = fresh_dir("imulab_fusion_params") + "/vqf_only.toml";
+  std::ofstream(file) << "[vqf]\ntau_acc_s = 4.0\n";
+  auto r = run_command({imulab_binary(), "angles", "--bus", "sim", "--count", "3", "--fusion", "madgwick",
+                        "--fusion-params", file});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("no [madgwick] table for --fusion madgwick (the file has [vqf])"), std::string::npos) << r.err;
+  auto ok = run_command({imulab_binary(), "angles", "--bus", "sim", "--count", "3", "--fusion", "vqf",
+                         "--fusion-params", file});
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+}
+
 // A magnetometer calibration of the default emulated stick (thesis Tables 5-6 iron), made by
 // the program itself so the file is whatever `calibrate --out` writes today.
 const std::string& mag_calibration_file() {

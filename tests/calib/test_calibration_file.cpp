@@ -202,8 +202,16 @@ TEST(CalibrationFile, Version1FilesStillLoadAndCannotHoldVersion2Keys) {
   EXPECT_EQ(r->version, 1);
   EXPECT_TRUE(r->gyro->temperature_coefficients_sigma.empty());
   EXPECT_EQ(r->gyro->temperature_coefficients.size(), 2u);
-  // Rewritten, it becomes a version 2 file.
-  EXPECT_NE(to_toml(*r).find("version = 2"), std::string::npos);
+  // Rewritten, it becomes a version 2 file that reads back, the unknown
+  // sigmas still unknown (found by fuzz_calibration: the empty list written
+  // was refused by the reader).
+  const std::string v2 = to_toml(*r);
+  EXPECT_NE(v2.find("version = 2"), std::string::npos);
+  EXPECT_EQ(v2.find("temperature_coefficients_sigma"), std::string::npos) << v2;
+  auto again = parse_calibration(v2, "v2.toml");
+  ASSERT_TRUE(again.ok()) << again.error().to_string();
+  EXPECT_TRUE(again->gyro->temperature_coefficients_sigma.empty());
+  EXPECT_EQ(again->gyro->temperature_coefficients, r->gyro->temperature_coefficients);
 
   std::string v1_matrix = v1;
   v1_matrix.replace(v1_matrix.find("gravity_mps2"), 0, "sensitivity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n");
