@@ -232,7 +232,7 @@ Result<std::unique_ptr<Session>> Session::open(const BusOptions& o) {
     s->description_ = s->hardware_->name() + " (--bus auto: " + found.tried.back() + ")";
   } else {
     if (which.rfind("/dev/", 0) != 0)
-      return make_error(ErrorKind::InvalidArgument, "--bus '" + which + "' must be /dev/i2c-N, auto, iio or sim");
+      return make_error(ErrorKind::InvalidArgument, "--bus '" + which + "' must be /dev/i2c-N or sim (or auto, iio)");
     IMULAB_TRY_ASSIGN(s->hardware_, bus::LinuxI2cDev::open(which));
     s->clock_ = std::make_unique<MonotonicClock>();
     s->bus_ = s->hardware_.get();
