@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "mqtt/stream.hpp"
 #include "processing/output.hpp"
 #include "processing/processor.hpp"
 #include "record/export.hpp"
@@ -45,6 +46,9 @@ struct RecordOptions {
   std::string angles_out;  // JSON lines of the processing, "" = none
   double display_period_s = 0.5;
   bool overwrite = false;
+  std::string publish;    // mqtt://HOST[:PORT]/TOPIC, "" = none (src/mqtt/PAYLOAD.md)
+  std::string subscribe;  // record a remote board instead of the local chips
+  bool duration_given = false;
 };
 
 struct RunOptions {
@@ -56,6 +60,7 @@ struct RunOptions {
   bool angles = false;
   bool json = false;
   bool stats = false;
+  std::string publish;  // mqtt://HOST[:PORT]/TOPIC, "" = none
 };
 
 runtime::AcquisitionConfig loop_config(bool thesis_loop) {
@@ -108,6 +113,21 @@ Result<runtime::LoopSummary> run_loop(Session& s, devices::SensorStick& st, cons
                  static_cast<unsigned long long>(sc.dropped), static_cast<unsigned long long>(sc.errors));
   }
   return summary;
+}
+
+// The emulator on virtual time: a publisher waits for room rather than drop.
+bool virtual_time(Session& s) { return dynamic_cast<VirtualClock*>(&s.clock()) != nullptr; }
+
+// record --subscribe: a remote board's stream into FILE.
+int run_record_subscribed(const std::string& url, const std::string& output, bool overwrite,
+                          std::optional<double> max_wall_s) {
+  auto signals = runtime::ScopedStopSignals::install();  // Ctrl-C ends it; the file is closed cleanly
+  if (!signals) return report_failure("record", signals.error());
+  auto summary = mqtt::record_subscribed(url, output, overwrite, max_wall_s, [] { return runtime::stop_requested(); });
+  if (!summary) return report_failure("record", summary.error());
+  std::fprintf(stderr, "%s", mqtt::to_text(*summary, "imulab record").c_str());
+  std::fprintf(stderr, "imulab record: wrote %s\n", output.c_str());
+  return summary->complete() ? kExitOk : kExitCheckFailed;
 }
 
 // Opens the bus and the chips for a loop command.
@@ -209,10 +229,17 @@ int run_record(const RecordOptions& o) {
                                              from_seconds(o.display_period_s), angles_file, "record");
   }
 
+  std::unique_ptr<mqtt::Stream> stream;
+  if (!o.publish.empty()) {
+    auto started = mqtt::Stream::start(o.publish, header, virtual_time(s), "record");
+    if (!started) return report_failure("record", started.error());
+    stream = std::move(*started);
+  }
   std::optional<Error> write_error;
   auto summary = run_loop(
       s, st, o.loop, "record",
       [&](const devices::SensorSample& r) {
+        if (stream) stream->feed(r);
         if (write_error) return;
         if (auto a = (*writer)->append(r); !a) write_error = a.error();
         if (lines) lines->feed(r);
@@ -222,6 +249,7 @@ int run_record(const RecordOptions& o) {
           if (auto f = (*writer)->flush(); !f) write_error = f.error();
         if (angles_file != nullptr) std::fflush(angles_file);
       });
+  if (stream) stream->finish();
   const Status closed = write_error ? Status(*write_error) : (*writer)->close();
   if (angles_file != nullptr && (std::ferror(angles_file) != 0 || std::fclose(angles_file) != 0)) {
     Error e = make_error(ErrorKind::Io, "cannot write the processing output", errno);
@@ -251,9 +279,20 @@ int run_run(const RunOptions& o) {
                                  : processing::LineFormat::Values;
   // Consumer thread only: every sample is processed, a line every display period of sample time.
   ProcessedLines lines(std::move(*processor), format, from_seconds(o.display_period_s), stdout, "run");
+  std::unique_ptr<mqtt::Stream> stream;
+  if (!o.publish.empty()) {
+    auto started = mqtt::Stream::start(o.publish, header, virtual_time(s), "run");
+    if (!started) return report_failure("run", started.error());
+    stream = std::move(*started);
+  }
   auto summary = run_loop(
-      s, *opened->stick, o.loop, "run", [&](const devices::SensorSample& r) { lines.feed(r); },
+      s, *opened->stick, o.loop, "run",
+      [&](const devices::SensorSample& r) {
+        if (stream) stream->feed(r);
+        lines.feed(r);
+      },
       [] { std::fflush(stdout); }, o.stats);
+  if (stream) stream->finish();
   if (!summary) return report_failure("run", summary.error());
   return kExitOk;
 }
@@ -316,7 +355,23 @@ void add_record_commands(CLI::App& app, int& exit_code) {
       ->type_name("OUT.jsonl")
       ->group("Processing");
   add_display_option(*cmd, o->display_period_s, "Seconds of sample time between --angles-out lines");
-  cmd->callback([o, &exit_code] { exit_code = run_record(*o); });
+  cmd->add_option("--publish", o->publish, "Also stream the samples and health to an MQTT broker (src/mqtt/PAYLOAD.md)")
+      ->type_name("mqtt://HOST[:PORT]/TOPIC[?format=binary]")
+      ->group("MQTT");
+  cmd->add_option("--subscribe", o->subscribe,
+                  "Record a remote board from its MQTT stream instead of the local chips (until its status goes "
+                  "offline, Ctrl-C, or --duration seconds of wall time)")
+      ->type_name("mqtt://HOST[:PORT]/TOPIC")
+      ->group("MQTT");
+  cmd->callback([o, cmd, &exit_code] {
+    if (!o->subscribe.empty()) {
+      o->duration_given = cmd->get_option("--duration")->count() > 0;
+      exit_code = run_record_subscribed(o->subscribe, o->output, o->overwrite,
+                                        o->duration_given ? std::optional<double>(o->loop.duration_s) : std::nullopt);
+      return;
+    }
+    exit_code = run_record(*o);
+  });
 
   auto* run = app.add_subcommand("run", "Run the acquisition loop and show live values or angles");
   run->footer(
@@ -336,6 +391,9 @@ void add_record_commands(CLI::App& app, int& exit_code) {
   run->add_flag("--angles", ro->angles, "Show the angles instead of the values");
   run->add_flag("--json", ro->json, "One JSON object per line: values and angles");
   run->add_flag("--stats", ro->stats, "Print the loop's timing statistics at the end");
+  run->add_option("--publish", ro->publish, "Stream the samples and health to an MQTT broker (src/mqtt/PAYLOAD.md)")
+      ->type_name("mqtt://HOST[:PORT]/TOPIC[?format=binary]")
+      ->group("MQTT");
   run->callback([ro, &exit_code] { exit_code = run_run(*ro); });
 
   auto* ex = app.add_subcommand("export", "Export a recording to CSV (one file per sensor) and/or HDF5");

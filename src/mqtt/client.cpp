@@ -70,6 +70,7 @@ void Publisher::on_connect(mosquitto*, void* self, int) {
   auto* p = static_cast<Publisher*>(self);
   std::lock_guard lock(p->mutex_);
   if (++p->connects_ > 1) ++p->stats_.reconnects;
+  p->cv_.notify_all();
 }
 
 void Publisher::on_publish(mosquitto*, void* self, int) {
@@ -127,12 +128,24 @@ void Publisher::thread_main() {
     Item item = std::move(queue_.front());
     queue_.pop_front();
     ++stats_.published;  // before the call: its acknowledgement may come first
+    const uint64_t connects_before = connects_;
     lock.unlock();
     cv_.notify_all();  // room in the queue
     int mid = 0;
     const int rc = mosquitto_publish(mosq_, &mid, item.topic.c_str(), static_cast<int>(item.payload.size()),
                                      item.payload.data(), item.qos, item.retain);
     lock.lock();
+    if (rc == MOSQ_ERR_NO_CONN && item.qos > 0) {
+      // libmosquitto 2.0.11 refuses even QoS 1 while disconnected: keep the
+      // message (at the front, order kept) until the reconnect.
+      --stats_.published;
+      queue_.push_front(std::move(item));
+      // A connect that came after this publish failed (not one before it).
+      auto reconnected = [&] { return connects_ > connects_before; };
+      if (stopping_) cv_.wait_until(lock, stop_deadline_, reconnected);
+      else cv_.wait(lock, [&] { return reconnected() || stopping_; });
+      continue;
+    }
     if (rc != MOSQ_ERR_SUCCESS) {
       --stats_.published;
       ++stats_.dropped_errors;

@@ -15,6 +15,9 @@ constexpr Nanos kHealthPeriod = std::chrono::seconds(1);  // of sample time
 // After the publisher's clean offline status: how long samples still in
 // flight may take (they come first on one connection, this is a margin).
 constexpr auto kEndGrace = std::chrono::seconds(3);
+// After a last will: mosquitto also publishes it when the broker itself
+// stops (measured, 2.0.11); the publisher reconnects within its 8 s backoff.
+constexpr auto kWillGrace = std::chrono::seconds(12);
 
 nlohmann::json counters_json(const devices::DeviceCounters& c) {
   return {{"samples", c.samples},       {"bus_errors", c.bus_errors},
@@ -188,6 +191,10 @@ Result<SubscribeSummary> record_subscribed(const std::string& url_text, const st
             early.clear();
           }
           IMULAB_TRY(write(*m));
+          if (sum.publisher_lost) {  // the will of a broker restart: the publisher is still there
+            sum.publisher_lost = false;
+            end_by.reset();
+          }
           break;
         }
         case Received::Kind::Status: {
@@ -202,9 +209,9 @@ Result<SubscribeSummary> record_subscribed(const std::string& url_text, const st
             sum.announced = a;
             sum.publisher_dropped = j.value("dropped", uint64_t{0});
           } else {
-            sum.publisher_lost = true;
+            sum.publisher_lost = true;  // or a broker restart: more samples cancel it
           }
-          end_by = std::chrono::steady_clock::now() + kEndGrace;
+          end_by = std::chrono::steady_clock::now() + (sum.publisher_lost ? kWillGrace : kEndGrace);
           break;
         }
         case Received::Kind::Health: break;
