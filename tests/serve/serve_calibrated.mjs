@@ -11,7 +11,7 @@ import fs from "node:fs";
 import path from "node:path";
 import { spawnSync } from "node:child_process";
 import { launchChromium } from "../web/chromium.mjs";
-import { startServe, stopServe, boardPixels, openPage, sleep, coverageRisesAbove } from "./serve_helpers.mjs";
+import { startServe, stopServe, boardPixels, openPage, sleep, coverageRisesAbove, report } from "./serve_helpers.mjs";
 
 const [imulab, outDir] = process.argv.slice(2);
 const failures = [];
@@ -80,8 +80,4 @@ try {
 }
 const { code } = await stopServe(serve);
 check(code === 0, `imulab serve exited ${code} after SIGINT:\n${serve.stderr()}`);
-if (failures.length) {
-  for (const f of failures) console.log(`FAIL ${f}`);
-  process.exit(1);
-}
-console.log(`ok: calibrated points on the sphere; screenshot ${path.join(outDir, "serve_sphere.png")}`);
+report(failures, `ok: calibrated points on the sphere; screenshot ${path.join(outDir, "serve_sphere.png")}`);

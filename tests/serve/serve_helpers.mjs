@@ -94,3 +94,13 @@ export async function coverageRisesAbove(page, cells, timeoutMs = 40000) {
     return false;
   }
 }
+
+// The end of every serve browser test: each failure on its own FAIL line
+// and exit status 1, or the test's one ok line.
+export function report(failures, okMessage) {
+  if (failures.length) {
+    for (const f of failures) console.log(`FAIL ${f}`);
+    process.exit(1);
+  }
+  console.log(okMessage);
+}

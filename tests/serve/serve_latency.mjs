@@ -9,7 +9,7 @@
 // quickest round trip).
 //   node serve_latency.mjs IMULAB BINARY_DIR
 import { launchChromium } from "../web/chromium.mjs";
-import { startServe, stopServe, openPage, sleep } from "./serve_helpers.mjs";
+import { startServe, stopServe, openPage, sleep, report } from "./serve_helpers.mjs";
 
 const [imulab] = process.argv.slice(2);
 const failures = [];
@@ -68,8 +68,4 @@ try {
 }
 const { code } = await stopServe(serve);
 check(code === 0, `imulab serve exited ${code} after SIGINT:\n${serve.stderr()}`);
-if (failures.length) {
-  for (const f of failures) console.log(`FAIL ${f}`);
-  process.exit(1);
-}
-console.log("ok: the page's sample latencies are positive and under 1 s, hello's clock mapping agrees with the pings'");
+report(failures, "ok: the page's sample latencies are positive and under 1 s, hello's clock mapping agrees with the pings'");

@@ -7,7 +7,7 @@
 //   node serve_page.mjs IMULAB BINARY_DIR
 import path from "node:path";
 import { launchChromium, canvasIsDrawn } from "../web/chromium.mjs";
-import { startServe, stopServe, boardPixels, gridDifference, quaternionAngleDeg, openPage, sleep, coverageRisesAbove } from "./serve_helpers.mjs";
+import { startServe, stopServe, boardPixels, gridDifference, quaternionAngleDeg, openPage, sleep, coverageRisesAbove, report } from "./serve_helpers.mjs";
 
 const [imulab, outDir] = process.argv.slice(2);
 const failures = [];
@@ -120,8 +120,4 @@ const err = serve.stderr();
 check(code === 0, `imulab serve exited ${code} after SIGINT:\n${err}`);
 check(/stopped: signal/.test(err) || /\(signal 2\)/.test(err), `no loop summary with the signal stop:\n${err}`);
 check(/clients served/.test(err), `no server summary:\n${err}`);
-if (failures.length) {
-  for (const f of failures) console.log(`FAIL ${f}`);
-  process.exit(1);
-}
-console.log(`ok: page live, 3D and charts moving; screenshot ${path.join(outDir, "serve_page.png")}`);
+report(failures, `ok: page live, 3D and charts moving; screenshot ${path.join(outDir, "serve_page.png")}`);

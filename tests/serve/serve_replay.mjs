@@ -8,7 +8,7 @@
 import path from "node:path";
 import { spawnSync } from "node:child_process";
 import { launchChromium } from "../web/chromium.mjs";
-import { startServe, stopServe, quaternionAngleDeg, openPage, sleep } from "./serve_helpers.mjs";
+import { startServe, stopServe, quaternionAngleDeg, openPage, sleep, report } from "./serve_helpers.mjs";
 
 const [imulab, outDir] = process.argv.slice(2);
 const failures = [];
@@ -87,8 +87,4 @@ try {
 const { code } = await stopServe(serve);
 check(code === 0, `imulab serve --replay exited ${code} after SIGINT:\n${serve.stderr()}`);
 check(/replay of .* stopped at/.test(serve.stderr()), `no replay summary:\n${serve.stderr()}`);
-if (failures.length) {
-  for (const f of failures) console.log(`FAIL ${f}`);
-  process.exit(1);
-}
-console.log(`ok: replay pause, seek and speed; screenshot ${path.join(outDir, "serve_replay.png")}`);
+report(failures, `ok: replay pause, seek and speed; screenshot ${path.join(outDir, "serve_replay.png")}`);
