@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
@@ -16,6 +17,7 @@
 #include "processing/processor.hpp"
 #include "record/export.hpp"
 #include "record/reader.hpp"
+#include "record/rotating_writer.hpp"
 #include "record/writer.hpp"
 #include "replay/chip_description.hpp"
 #include "replay/replay.hpp"
@@ -49,7 +51,23 @@ struct RecordOptions {
   std::string publish;    // mqtt://HOST[:PORT]/TOPIC, "" = none (src/mqtt/PAYLOAD.md)
   std::string subscribe;  // record a remote board instead of the local chips
   bool duration_given = false;
+  // --rotate-size MB, --rotate-interval S, --keep-files N, --keep-size MB (0 = not given).
+  double rotate_size_mb = 0.0;
+  double rotate_interval_s = 0.0;
+  uint64_t keep_files = 0;
+  double keep_size_mb = 0.0;
 };
+
+constexpr double kBytesPerMb = 1e6;  // MB as SD cards and df -H count them
+
+record::RotationOptions rotation_options(const RecordOptions& o) {
+  record::RotationOptions r;
+  r.max_part_bytes = static_cast<uint64_t>(std::llround(o.rotate_size_mb * kBytesPerMb));
+  r.max_part_span = from_seconds(o.rotate_interval_s);
+  r.keep_parts = o.keep_files;
+  r.keep_bytes = static_cast<uint64_t>(std::llround(o.keep_size_mb * kBytesPerMb));
+  return r;
+}
 
 struct RunOptions {
   BusOptions bus;
@@ -80,7 +98,8 @@ Result<runtime::LoopSummary> run_loop(Session& s, devices::SensorStick& st, cons
   runtime::Acquisition acquisition({st.accel(), st.gyro(), st.hmc5883l(), st.qmc5883l()}, s.clock(), ring, ac);
   runtime::ExecutorConfig ec;
   ec.period = ac.base_period;
-  ec.duration = from_seconds(o.duration_s);
+  // --duration 0: until Ctrl-C or SIGTERM (systemctl stop), as a service records.
+  if (o.duration_s > 0.0) ec.duration = from_seconds(o.duration_s);
   if (o.fifo_priority) ec.realtime.fifo_priority = *o.fifo_priority;
   ec.realtime.lock_memory = o.lock_memory;
   ec.realtime.cpus = o.cpus;
@@ -217,8 +236,35 @@ int run_record(const RecordOptions& o) {
     return report_failure("record", create_text_file(o.angles_out, false).error());
   record::WriterOptions wo;
   wo.overwrite = o.overwrite;
-  auto writer = record::RecordingWriter::create(o.output, header, wo);
-  if (!writer) return report_failure("record", writer.error());
+  // Either one file, or parts that rotate (each a whole recording, FORMAT.md §10).
+  const record::RotationOptions rotation = rotation_options(o);
+  std::unique_ptr<record::RecordingWriter> single;
+  std::unique_ptr<record::RotatingWriter> rotating;
+  if (rotation.rotates()) {
+    // Called on the writer thread, between blocks: a line per part and per deletion.
+    auto events = [](const record::RotatingWriter::Event& e) {
+      switch (e.kind) {
+        case record::RotatingWriter::Event::Kind::Started:
+          std::fprintf(stderr, "imulab record: writing %s\n", e.path.c_str());
+          break;
+        case record::RotatingWriter::Event::Kind::Deleted:
+          std::fprintf(stderr, "imulab record: deleted %s (--keep-files/--keep-size)\n", e.path.c_str());
+          break;
+        case record::RotatingWriter::Event::Kind::DeleteFailed:
+          std::fprintf(stderr, "imulab record: retention: %s\n", e.detail.c_str());
+          break;
+      }
+    };
+    auto w = record::RotatingWriter::create(o.output, header, rotation, wo, events);
+    if (!w) return report_failure("record", w.error());
+    rotating = std::move(*w);
+  } else {
+    auto w = record::RecordingWriter::create(o.output, header, wo);
+    if (!w) return report_failure("record", w.error());
+    single = std::move(*w);
+  }
+  const auto append = [&](const devices::SensorSample& r) { return rotating ? rotating->append(r) : single->append(r); };
+  const auto flush = [&] { return rotating ? rotating->flush() : single->flush(); };
   std::FILE* angles_file = nullptr;
   std::unique_ptr<ProcessedLines> lines;
   if (processor) {
@@ -241,16 +287,16 @@ int run_record(const RecordOptions& o) {
       [&](const devices::SensorSample& r) {
         if (stream) stream->feed(r);
         if (write_error) return;
-        if (auto a = (*writer)->append(r); !a) write_error = a.error();
+        if (auto a = append(r); !a) write_error = a.error();
         if (lines) lines->feed(r);
       },
       [&] {
         if (!write_error)
-          if (auto f = (*writer)->flush(); !f) write_error = f.error();
+          if (auto f = flush(); !f) write_error = f.error();
         if (angles_file != nullptr) std::fflush(angles_file);
       });
   if (stream) stream->finish();
-  const Status closed = write_error ? Status(*write_error) : (*writer)->close();
+  const Status closed = write_error ? Status(*write_error) : rotating ? rotating->close() : single->close();
   if (angles_file != nullptr && (std::ferror(angles_file) != 0 || std::fclose(angles_file) != 0)) {
     Error e = make_error(ErrorKind::Io, "cannot write the processing output", errno);
     e.device = o.angles_out;
@@ -258,7 +304,11 @@ int run_record(const RecordOptions& o) {
   }
   if (!summary) return report_failure("record", summary.error());
   if (!closed) return report_failure("record", closed.error());
-  std::fprintf(stderr, "imulab record: wrote %s\n", o.output.c_str());
+  if (rotating)
+    std::fprintf(stderr, "imulab record: wrote %zu part(s) of %s: %s .. %s\n", rotating->parts().size(),
+                 o.output.c_str(), rotating->parts().front().c_str(), rotating->parts().back().c_str());
+  else
+    std::fprintf(stderr, "imulab record: wrote %s\n", o.output.c_str());
   if (!o.angles_out.empty()) std::fprintf(stderr, "imulab record: wrote %s\n", o.angles_out.c_str());
   return kExitOk;
 }
@@ -318,7 +368,16 @@ int run_export(const std::string& input, const std::string& csv_dir, const std::
 }
 
 void add_loop_options(CLI::App& cmd, LoopOptions& o, BusOptions& bus) {
-  cmd.add_option("--duration", o.duration_s, "Seconds to run")->check(CLI::Range(0.01, 1e7))->capture_default_str();
+  cmd.add_option("--duration", o.duration_s, "Seconds to run (0: until Ctrl-C or SIGTERM)")
+      ->check(CLI::Range(0.0, 1e7) & CLI::Validator(
+                                         [](std::string& text) -> std::string {
+                                           double v = 0.0;
+                                           if (CLI::detail::lexical_cast(text, v) && v > 0.0 && v < 0.01)
+                                             return "at least 0.01 s, or 0 for until stopped";
+                                           return {};
+                                         },
+                                         "", "0 or >= 0.01"))
+      ->capture_default_str();
   cmd.add_flag("--thesis-loop", o.thesis_loop, "The thesis's single 0.1 s loop reading all three chips");
   cmd.add_flag("--realtime", bus.realtime, "Emulator paced by the wall clock (default: virtual time)");
   cmd.add_option("--fifo-priority", o.fifo_priority, "SCHED_FIFO priority 1..99 for the loop (warns if refused)")
@@ -343,13 +402,42 @@ void add_record_commands(CLI::App& app, int& exit_code) {
       "--angles-out OUT.jsonl also runs every sample through the processing (the --method and\n"
       "calibration options, as imulab run) and writes a JSON line every --display seconds of sample\n"
       "time, numbers printed round-trip exact: `imulab replay FILE --json` with the same options prints\n"
-      "the same lines, byte for byte.");
+      "the same lines, byte for byte.\n"
+      "For days of recording (a Raspberry Pi from boot: packaging/systemd/README.md), --duration 0 records\n"
+      "until Ctrl-C or SIGTERM, and --rotate-size MB and/or --rotate-interval S split it into parts: -o\n"
+      "DIR/STEM.EXT gives DIR/STEM.NNNNNN.YYYYMMDDTHHMMSSZ.EXT, numbered past any already there (names sort\n"
+      "in the order written, even if the wall clock jumps), each a complete recording with the same header\n"
+      "and its own end block; the parts' samples in name order are the unrotated recording's, none lost or\n"
+      "repeated. --keep-files N and --keep-size MB then delete the oldest parts (MB = 10^6 bytes).");
   auto o = std::make_shared<RecordOptions>();
   add_bus_options(*cmd, o->bus);
   add_driver_options(*cmd, o->drivers);
   cmd->add_option("-o,--output", o->output, "Recording file to create")->required()->type_name("FILE");
   add_loop_options(*cmd, o->loop, o->bus);
   cmd->add_flag("--overwrite", o->overwrite, "Replace FILE (and OUT.jsonl) if it exists");
+  const char* rotation_group = "Rotation (FILE names the parts)";
+  cmd->add_option("--rotate-size", o->rotate_size_mb,
+                      "Start a new part when this one reaches MB (10^6 bytes; at the next block, <= 16 KB over)")
+          ->check(CLI::Range(0.1, 1e6))
+          ->type_name("MB")
+          ->group(rotation_group);
+  cmd->add_option("--rotate-interval", o->rotate_interval_s,
+                      "Start a new part every S seconds of sample time (at the first sample past each multiple "
+                      "of S after the first)")
+          ->check(CLI::Range(1.0, 1e7))
+          ->type_name("S")
+          ->group(rotation_group);
+  cmd->add_option("--keep-files", o->keep_files,
+                  "Keep at most N parts of FILE in its folder (earlier runs' included): delete the oldest")
+      ->check(CLI::Range(uint64_t{1}, uint64_t{1'000'000}))
+      ->type_name("N")
+      ->group(rotation_group);
+  cmd->add_option("--keep-size", o->keep_size_mb,
+                  "Keep FILE's parts within MB in total, the current one counted at its full --rotate-size: "
+                  "delete the oldest")
+      ->check(CLI::Range(0.1, 1e9))
+      ->type_name("MB")
+      ->group(rotation_group);
   add_processing_options(*cmd, o->processing);
   cmd->add_option("--angles-out", o->angles_out, "Also write the processing's output to this file, one JSON line each")
       ->type_name("OUT.jsonl")
@@ -364,11 +452,28 @@ void add_record_commands(CLI::App& app, int& exit_code) {
       ->type_name("mqtt://HOST[:PORT]/TOPIC")
       ->group("MQTT");
   cmd->callback([o, cmd, &exit_code] {
+    const bool rotates = o->rotate_size_mb > 0.0 || o->rotate_interval_s > 0.0;
+    const auto usage = [&exit_code](const std::string& why) {
+      std::fprintf(stderr, "imulab record: %s\n", why.c_str());
+      exit_code = kExitUsage;
+    };
+    if (rotates && !o->subscribe.empty()) return usage("--rotate-size/--rotate-interval record the local chips, not --subscribe");
     if (!o->subscribe.empty()) {
       o->duration_given = cmd->get_option("--duration")->count() > 0;
       exit_code = run_record_subscribed(o->subscribe, o->output, o->overwrite,
                                         o->duration_given ? std::optional<double>(o->loop.duration_s) : std::nullopt);
       return;
+    }
+    if (!rotates && (o->keep_files > 0 || o->keep_size_mb > 0.0))
+      return usage("--keep-files/--keep-size delete old parts: give --rotate-size MB or --rotate-interval S too");
+    if (rotates && o->overwrite)
+      return usage("--overwrite with --rotate-size/--rotate-interval: parts are numbered past the existing ones and never replace a file");
+    if (o->keep_size_mb > 0.0 && o->rotate_size_mb > 0.0 && o->keep_size_mb < 2.0 * o->rotate_size_mb) {
+      char why[200];
+      std::snprintf(why, sizeof why,
+                    "--keep-size %g MB must be at least twice --rotate-size (%g MB): the current part plus one finished",
+                    o->keep_size_mb, o->rotate_size_mb);
+      return usage(why);
     }
     exit_code = run_record(*o);
   });

@@ -4,7 +4,7 @@
 find_package(ZLIB REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 add_library(imulab_record STATIC
-  recording.cpp codec.cpp writer.cpp reader.cpp export_csv.cpp export_hdf5.cpp)
+  recording.cpp codec.cpp writer.cpp rotating_writer.cpp reader.cpp export_csv.cpp export_hdf5.cpp)
 target_link_libraries(imulab_record
   PUBLIC imulab_core
   PRIVATE ZLIB::ZLIB HDF5::HDF5 nlohmann_json::nlohmann_json)

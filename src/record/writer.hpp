@@ -62,6 +62,8 @@ class RecordingWriter {
   // Samples taken by append() (written, pending, or in a block awaiting a retry).
   uint64_t samples_appended() const { return summary_.samples_total; }
   uint64_t durable_bytes() const { return durable_size_; }
+  // Bytes in the file: preamble, header and every block written (synced or not).
+  uint64_t written_bytes() const { return written_size_; }
   bool closed() const { return fd_ < 0; }
 
  private:

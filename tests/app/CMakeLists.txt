@@ -4,3 +4,7 @@ target_include_directories(imulab_test_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 imulab_add_test(test_cli SOURCES test_cli.cpp LIBS imulab_test_run imulab_core nlohmann_json::nlohmann_json LABELS e2e)
 add_dependencies(test_cli imulab)
+
+imulab_add_test(test_record_rotation SOURCES test_record_rotation.cpp
+  LIBS imulab_test_run imulab_record LABELS e2e)
+add_dependencies(test_record_rotation imulab)

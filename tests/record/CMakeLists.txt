@@ -2,7 +2,7 @@
 # and damaged files, SIGKILL durability, CSV and HDF5 exports.
 find_package(HDF5 REQUIRED COMPONENTS C)
 imulab_add_test(test_record
-  SOURCES test_format.cpp test_recovery.cpp test_writer.cpp test_export.cpp
+  SOURCES test_format.cpp test_recovery.cpp test_writer.cpp test_export.cpp test_rotation.cpp
   LIBS imulab_record HDF5::HDF5 LABELS unit)
 imulab_add_test(test_record_durability
   SOURCES test_durability.cpp
