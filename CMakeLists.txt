@@ -40,6 +40,7 @@ foreach(layer estimation calib fusion runtime record mqtt replay processing stat
 endforeach()
 add_subdirectory(web)  # the browser front ends, embedded (imulab_web_assets)
 add_subdirectory(apps/imulab)
+add_subdirectory(packaging/systemd)  # imulab-record.service for a Raspberry Pi
 # The installable C++ library: headers, static libraries, the CMake package
 # imulab::imulab and imulab.pc (cmake/ImulabInstall.cmake), after every library.
 include(${PROJECT_SOURCE_DIR}/cmake/ImulabInstall.cmake)
