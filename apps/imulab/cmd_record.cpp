@@ -50,6 +50,7 @@ struct RecordOptions {
   bool overwrite = false;
   std::string publish;    // mqtt://HOST[:PORT]/TOPIC, "" = none (src/mqtt/PAYLOAD.md)
   std::string subscribe;  // record a remote board instead of the local chips
+  std::string messages_out;  // --subscribe: its orientation and health messages, JSON lines
   bool duration_given = false;
   // --rotate-size MB, --rotate-interval S, --keep-files N, --keep-size MB (0 = not given).
   double rotate_size_mb = 0.0;
@@ -89,9 +90,12 @@ runtime::AcquisitionConfig loop_config(bool thesis_loop) {
 // consumer thread hands each sample to `sink` (file or screen I/O happens
 // there, never in the loop) and calls `flush` when the ring runs dry. Prints
 // the loop's timing summary and per-sensor counts on stderr.
+// With `stream`: its health messages get the loop's live counters, and its
+// final one the run's totals.
 Result<runtime::LoopSummary> run_loop(Session& s, devices::SensorStick& st, const LoopOptions& o, const char* command,
                                       std::function<void(const devices::SensorSample&)> sink,
-                                      std::function<void()> flush, bool print_summary = true) {
+                                      std::function<void()> flush, bool print_summary = true,
+                                      mqtt::Stream* stream = nullptr) {
   runtime::SampleRing ring(1 << 14);  // a few seconds of every sensor
   runtime::RingWriter<devices::SensorSample> drain(ring, std::move(sink), std::move(flush));
   runtime::AcquisitionConfig ac = loop_config(o.thesis_loop);
@@ -103,6 +107,14 @@ Result<runtime::LoopSummary> run_loop(Session& s, devices::SensorStick& st, cons
   if (o.fifo_priority) ec.realtime.fifo_priority = *o.fifo_priority;
   ec.realtime.lock_memory = o.lock_memory;
   ec.realtime.cpus = o.cpus;
+  runtime::LiveLoopCounts live;
+  if (stream != nullptr) {
+    ec.live = &live;
+    stream->set_loop_counts([&live] {
+      return mqtt::LoopCounts{live.cycles.load(std::memory_order_relaxed), live.overruns.load(std::memory_order_relaxed),
+                              live.skipped_periods.load(std::memory_order_relaxed)};
+    });
+  }
   const bool virtual_time = dynamic_cast<VirtualClock*>(&s.clock()) != nullptr;
   runtime::FunctionTask task([&] { return acquisition.initialise(); },
                              [&](const runtime::CycleInfo&) {
@@ -120,7 +132,11 @@ Result<runtime::LoopSummary> run_loop(Session& s, devices::SensorStick& st, cons
   runtime::PeriodicExecutor executor(s.clock(), ec);
   auto summary = executor.run(task);
   drain.stop();
-  if (!summary) return summary;
+  if (stream != nullptr) stream->set_loop_counts({});  // `live` ends here
+  if (!summary) {
+    if (stream != nullptr) stream->finish();
+    return summary;
+  }
   for (const auto& w : summary->realtime.warnings) std::fprintf(stderr, "imulab %s: %s\n", command, w.c_str());
   if (print_summary) std::fprintf(stderr, "%s", runtime::to_text(*summary).c_str());
   const auto& c = acquisition.counters();
@@ -131,6 +147,14 @@ Result<runtime::LoopSummary> run_loop(Session& s, devices::SensorStick& st, cons
                  devices::sensor_name(sensor), static_cast<unsigned long long>(sc.samples),
                  static_cast<unsigned long long>(sc.dropped), static_cast<unsigned long long>(sc.errors));
   }
+  if (stream != nullptr) {
+    mqtt::RunTotals totals;
+    totals.loop = {summary->cycles, summary->overruns, summary->skipped_periods};
+    for (auto sensor : devices::kAllSensors)
+      if (acquisition.present(sensor))
+        totals.sensors[devices::sensor_index(sensor)] = mqtt::RunTotals::Sensor{c[sensor].samples, c[sensor].dropped, c[sensor].errors};
+    stream->finish(totals);
+  }
   return summary;
 }
 
@@ -139,13 +163,15 @@ bool virtual_time(Session& s) { return dynamic_cast<VirtualClock*>(&s.clock()) !
 
 // record --subscribe: a remote board's stream into FILE.
 int run_record_subscribed(const std::string& url, const std::string& output, bool overwrite,
-                          std::optional<double> max_wall_s) {
+                          std::optional<double> max_wall_s, const std::string& messages_out) {
   auto signals = runtime::ScopedStopSignals::install();  // Ctrl-C ends it; the file is closed cleanly
   if (!signals) return report_failure("record", signals.error());
-  auto summary = mqtt::record_subscribed(url, output, overwrite, max_wall_s, [] { return runtime::stop_requested(); });
+  auto summary = mqtt::record_subscribed(url, output, overwrite, max_wall_s, [] { return runtime::stop_requested(); },
+                                         messages_out);
   if (!summary) return report_failure("record", summary.error());
   std::fprintf(stderr, "%s", mqtt::to_text(*summary, "imulab record").c_str());
   std::fprintf(stderr, "imulab record: wrote %s\n", output.c_str());
+  if (!messages_out.empty()) std::fprintf(stderr, "imulab record: wrote %s\n", messages_out.c_str());
   return summary->complete() ? kExitOk : kExitCheckFailed;
 }
 
@@ -226,11 +252,16 @@ int run_record(const RecordOptions& o) {
 
   // --angles-out: the processing of every sample as it is recorded, at full precision.
   std::optional<processing::Processor> processor;
-  if (!o.angles_out.empty()) {
+  if (!o.angles_out.empty() || (!o.publish.empty() && !o.processing.fusion_filter.empty())) {
     auto p = live_processor(o.processing, s, header, *calibration, "record");
     if (!p) return report_failure("record", p.error());
     processor = std::move(*p);
   }
+  // --publish with --fusion: the stream runs its own copy (same options, so
+  // the same orientation as --angles-out and replay).
+  std::optional<processing::Processor> stream_fusion;
+  if (processor && !o.processing.fusion_filter.empty()) stream_fusion = *processor;
+  if (o.angles_out.empty()) processor.reset();
 
   if (processor && !o.overwrite && std::filesystem::exists(o.angles_out))  // before FILE is created
     return report_failure("record", create_text_file(o.angles_out, false).error());
@@ -277,7 +308,7 @@ int run_record(const RecordOptions& o) {
 
   std::unique_ptr<mqtt::Stream> stream;
   if (!o.publish.empty()) {
-    auto started = mqtt::Stream::start(o.publish, header, virtual_time(s), "record");
+    auto started = mqtt::Stream::start(o.publish, header, virtual_time(s), "record", std::move(stream_fusion));
     if (!started) return report_failure("record", started.error());
     stream = std::move(*started);
   }
@@ -294,8 +325,8 @@ int run_record(const RecordOptions& o) {
         if (!write_error)
           if (auto f = flush(); !f) write_error = f.error();
         if (angles_file != nullptr) std::fflush(angles_file);
-      });
-  if (stream) stream->finish();
+      },
+      true, stream.get());
   const Status closed = write_error ? Status(*write_error) : rotating ? rotating->close() : single->close();
   if (angles_file != nullptr && (std::ferror(angles_file) != 0 || std::fclose(angles_file) != 0)) {
     Error e = make_error(ErrorKind::Io, "cannot write the processing output", errno);
@@ -328,10 +359,12 @@ int run_run(const RunOptions& o) {
                       : o.angles ? processing::LineFormat::Angles
                                  : processing::LineFormat::Values;
   // Consumer thread only: every sample is processed, a line every display period of sample time.
+  std::optional<processing::Processor> stream_fusion;
+  if (!o.processing.fusion_filter.empty()) stream_fusion = *processor;  // --publish's orientation, same options
   ProcessedLines lines(std::move(*processor), format, from_seconds(o.display_period_s), stdout, "run");
   std::unique_ptr<mqtt::Stream> stream;
   if (!o.publish.empty()) {
-    auto started = mqtt::Stream::start(o.publish, header, virtual_time(s), "run");
+    auto started = mqtt::Stream::start(o.publish, header, virtual_time(s), "run", std::move(stream_fusion));
     if (!started) return report_failure("run", started.error());
     stream = std::move(*started);
   }
@@ -341,8 +374,7 @@ int run_run(const RunOptions& o) {
         if (stream) stream->feed(r);
         lines.feed(r);
       },
-      [] { std::fflush(stdout); }, o.stats);
-  if (stream) stream->finish();
+      [] { std::fflush(stdout); }, o.stats, stream.get());
   if (!summary) return report_failure("run", summary.error());
   return kExitOk;
 }
@@ -443,13 +475,19 @@ void add_record_commands(CLI::App& app, int& exit_code) {
       ->type_name("OUT.jsonl")
       ->group("Processing");
   add_display_option(*cmd, o->display_period_s, "Seconds of sample time between --angles-out lines");
-  cmd->add_option("--publish", o->publish, "Also stream the samples and health to an MQTT broker (src/mqtt/PAYLOAD.md)")
+  cmd->add_option("--publish", o->publish, "Also stream the samples, health and (with --fusion) orientation to an MQTT broker (src/mqtt/PAYLOAD.md)")
       ->type_name("mqtt://HOST[:PORT]/TOPIC[?format=binary]")
       ->group("MQTT");
   cmd->add_option("--subscribe", o->subscribe,
                   "Record a remote board from its MQTT stream instead of the local chips (until its status goes "
                   "offline, Ctrl-C, or --duration seconds of wall time)")
       ->type_name("mqtt://HOST[:PORT]/TOPIC")
+      ->group("MQTT");
+  cmd->add_option("--messages-out", o->messages_out,
+                  "With --subscribe: also write the stream's orientation and health messages here, one JSON object a "
+                  "line (the recording holds the samples; replay --fusion recomputes the orientation)")
+      ->type_name("OUT.jsonl")
+      ->needs("--subscribe")
       ->group("MQTT");
   cmd->callback([o, cmd, &exit_code] {
     const bool rotates = o->rotate_size_mb > 0.0 || o->rotate_interval_s > 0.0;
@@ -461,7 +499,8 @@ void add_record_commands(CLI::App& app, int& exit_code) {
     if (!o->subscribe.empty()) {
       o->duration_given = cmd->get_option("--duration")->count() > 0;
       exit_code = run_record_subscribed(o->subscribe, o->output, o->overwrite,
-                                        o->duration_given ? std::optional<double>(o->loop.duration_s) : std::nullopt);
+                                        o->duration_given ? std::optional<double>(o->loop.duration_s) : std::nullopt,
+                                        o->messages_out);
       return;
     }
     if (!rotates && (o->keep_files > 0 || o->keep_size_mb > 0.0))
@@ -496,7 +535,7 @@ void add_record_commands(CLI::App& app, int& exit_code) {
   run->add_flag("--angles", ro->angles, "Show the angles instead of the values");
   run->add_flag("--json", ro->json, "One JSON object per line: values and angles");
   run->add_flag("--stats", ro->stats, "Print the loop's timing statistics at the end");
-  run->add_option("--publish", ro->publish, "Stream the samples and health to an MQTT broker (src/mqtt/PAYLOAD.md)")
+  run->add_option("--publish", ro->publish, "Stream the samples, health and (with --fusion) orientation to an MQTT broker (src/mqtt/PAYLOAD.md)")
       ->type_name("mqtt://HOST[:PORT]/TOPIC[?format=binary]")
       ->group("MQTT");
   run->callback([ro, &exit_code] { exit_code = run_run(*ro); });

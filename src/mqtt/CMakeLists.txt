@@ -7,5 +7,5 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
 add_library(imulab_mqtt STATIC payload.cpp client.cpp stream.cpp)
 target_link_libraries(imulab_mqtt
-  PUBLIC imulab_core imulab_record
+  PUBLIC imulab_core imulab_record imulab_processing
   PRIVATE PkgConfig::MOSQUITTO nlohmann_json::nlohmann_json Threads::Threads)

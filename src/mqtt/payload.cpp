@@ -1,9 +1,12 @@
 #include "mqtt/payload.hpp"
 
+#include <bit>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
+#include "fusion/filter.hpp"
 #include "record/codec.hpp"
 
 namespace imulab::mqtt {
@@ -30,6 +33,64 @@ Result<devices::SensorId> sensor_from_name(const std::string& name) {
   for (auto s : devices::kAllSensors)
     if (name == devices::sensor_name(s)) return s;
   return make_error(ErrorKind::Parse, "unknown sensor \"" + name + "\"");
+}
+
+constexpr uint8_t kOrientationMagic[4] = {'I', 'M', 'O', 0x01};
+constexpr uint8_t kHealthMagic[4] = {'I', 'M', 'H', 0x01};
+constexpr uint64_t kUnknown = std::numeric_limits<uint64_t>::max();  // binary: an absent count
+
+void put_u64(std::vector<uint8_t>& out, uint64_t v) {
+  for (int i = 0; i < 8; ++i) out.push_back(static_cast<uint8_t>(v >> (8 * i)));
+}
+void put_f64(std::vector<uint8_t>& out, double v) { put_u64(out, std::bit_cast<uint64_t>(v)); }
+
+// Little-endian fields read in order; `ok` false once a read ran past the end.
+struct Reader {
+  std::span<const uint8_t> in;
+  size_t at = 0;
+  bool ok = true;
+  uint64_t u(int bytes) {
+    if (at + static_cast<size_t>(bytes) > in.size()) {
+      ok = false;
+      return 0;
+    }
+    uint64_t v = 0;
+    for (int i = 0; i < bytes; ++i) v |= static_cast<uint64_t>(in[at + static_cast<size_t>(i)]) << (8 * i);
+    at += static_cast<size_t>(bytes);
+    return v;
+  }
+  double f64() { return std::bit_cast<double>(u(8)); }
+};
+
+nlohmann::json counters_json(const devices::DeviceCounters& c) {
+  return {{"samples", c.samples},       {"bus_errors", c.bus_errors},
+          {"not_ready", c.not_ready},   {"saturated", c.saturated},
+          {"overflows", c.overflows},   {"config_checks", c.config_checks},
+          {"config_mismatches", c.config_mismatches}, {"reconfigurations", c.reconfigurations}};
+}
+devices::DeviceCounters counters_from_json(const nlohmann::json& c) {
+  devices::DeviceCounters d;
+  d.samples = c.at("samples").get<uint64_t>();
+  d.bus_errors = c.at("bus_errors").get<uint64_t>();
+  d.not_ready = c.at("not_ready").get<uint64_t>();
+  d.saturated = c.at("saturated").get<uint64_t>();
+  d.overflows = c.at("overflows").get<uint64_t>();
+  d.config_checks = c.at("config_checks").get<uint64_t>();
+  d.config_mismatches = c.at("config_mismatches").get<uint64_t>();
+  d.reconfigurations = c.at("reconfigurations").get<uint64_t>();
+  return d;
+}
+// The counters in a fixed order (binary health).
+std::array<uint64_t*, 8> counter_fields(devices::DeviceCounters& c) {
+  return {&c.samples, &c.bus_errors, &c.not_ready, &c.saturated, &c.overflows, &c.config_checks,
+          &c.config_mismatches, &c.reconfigurations};
+}
+std::array<uint64_t*, 6> publisher_fields(PublisherHealth& p) {
+  return {&p.queued, &p.published, &p.acknowledged, &p.dropped, &p.refused, &p.reconnects};
+}
+
+bool has_magic(std::span<const uint8_t> payload, const uint8_t (&magic)[4]) {
+  return payload.size() >= 4 && std::equal(magic, magic + 4, payload.begin());
 }
 
 }  // namespace
@@ -114,15 +175,7 @@ std::string encode_json(const SampleMessage& m) {
   j["unit"] = value_unit(m.sample.sensor);
   j["flags"] = v.flags;
   if (m.sample.temperature_c) j["temperature_c"] = *m.sample.temperature_c;
-  const auto& c = v.counters;
-  j["counters"] = {{"samples", c.samples},
-                   {"bus_errors", c.bus_errors},
-                   {"not_ready", c.not_ready},
-                   {"saturated", c.saturated},
-                   {"overflows", c.overflows},
-                   {"config_checks", c.config_checks},
-                   {"config_mismatches", c.config_mismatches},
-                   {"reconfigurations", c.reconfigurations}};
+  j["counters"] = counters_json(v.counters);
   return j.dump();
 }
 
@@ -156,17 +209,174 @@ Result<SampleMessage> decode_sample(std::span<const uint8_t> payload) {
     }
     v.flags = j.at("flags").get<uint32_t>();
     if (j.contains("temperature_c")) m.sample.temperature_c = j["temperature_c"].get<double>();
-    const auto& c = j.at("counters");
-    v.counters.samples = c.at("samples").get<uint64_t>();
-    v.counters.bus_errors = c.at("bus_errors").get<uint64_t>();
-    v.counters.not_ready = c.at("not_ready").get<uint64_t>();
-    v.counters.saturated = c.at("saturated").get<uint64_t>();
-    v.counters.overflows = c.at("overflows").get<uint64_t>();
-    v.counters.config_checks = c.at("config_checks").get<uint64_t>();
-    v.counters.config_mismatches = c.at("config_mismatches").get<uint64_t>();
-    v.counters.reconfigurations = c.at("reconfigurations").get<uint64_t>();
+    v.counters = counters_from_json(j.at("counters"));
   } catch (const nlohmann::json::exception& e) {
     return make_error(ErrorKind::Parse, std::string("JSON sample: ") + e.what());
+  }
+  return m;
+}
+
+std::vector<uint8_t> encode_binary(const OrientationMessage& m) {
+  std::vector<uint8_t> out(kOrientationMagic, kOrientationMagic + 4);
+  put_u64(out, m.seq);
+  put_u64(out, static_cast<uint64_t>(m.t_ns));
+  for (double q : m.q_wxyz) put_f64(out, q);
+  for (double b : m.gyro_bias_rad_s) put_f64(out, b);
+  for (int i = 0; i < 4; ++i) out.push_back(static_cast<uint8_t>(m.flags >> (8 * i)));
+  return out;  // 80 bytes
+}
+
+std::string encode_json(const OrientationMessage& m) {
+  nlohmann::json j;
+  j["seq"] = m.seq;
+  j["t_ns"] = m.t_ns;
+  if (!m.filter.empty()) j["filter"] = m.filter;  // absent when decoded from binary
+  j["frame"] = "ENU";  // board -> ENU (x east, y north, z up), REP-103
+  j["q_wxyz"] = m.q_wxyz;
+  j["gyro_bias_rad_s"] = m.gyro_bias_rad_s;
+  j["flags"] = m.flags;
+  j["flag_names"] = fusion::flag_names(m.flags);
+  if (m.roll_pitch_heading_deg) {
+    j["roll_deg"] = (*m.roll_pitch_heading_deg)[0];
+    j["pitch_deg"] = (*m.roll_pitch_heading_deg)[1];
+    j["heading_deg"] = (*m.roll_pitch_heading_deg)[2];
+  }
+  return j.dump();
+}
+
+Result<OrientationMessage> decode_orientation(std::span<const uint8_t> payload) {
+  OrientationMessage m;
+  if (!payload.empty() && payload[0] == 'I') {
+    if (!has_magic(payload, kOrientationMagic))
+      return make_error(ErrorKind::Parse, "binary orientation: bad magic or version (want \"IMO\" 0x01)");
+    Reader r{payload, 4};
+    m.seq = r.u(8);
+    m.t_ns = static_cast<int64_t>(r.u(8));
+    for (double& q : m.q_wxyz) q = r.f64();
+    for (double& b : m.gyro_bias_rad_s) b = r.f64();
+    m.flags = static_cast<uint32_t>(r.u(4));
+    if (!r.ok || r.at != payload.size())
+      return make_error(ErrorKind::Parse, "binary orientation: " + std::to_string(payload.size()) + " bytes (want 80)");
+    return m;
+  }
+  try {
+    const auto j = nlohmann::json::parse(payload.begin(), payload.end());
+    m.seq = j.at("seq").get<uint64_t>();
+    m.t_ns = j.at("t_ns").get<int64_t>();
+    m.filter = j.value("filter", "");
+    if (j.value("frame", "") != "ENU") return make_error(ErrorKind::Parse, "JSON orientation: frame is not \"ENU\"");
+    m.q_wxyz = j.at("q_wxyz").get<std::array<double, 4>>();
+    m.gyro_bias_rad_s = j.at("gyro_bias_rad_s").get<std::array<double, 3>>();
+    m.flags = j.at("flags").get<uint32_t>();
+    if (j.contains("roll_deg"))
+      m.roll_pitch_heading_deg = std::array<double, 3>{j.at("roll_deg").get<double>(), j.at("pitch_deg").get<double>(),
+                                                       j.at("heading_deg").get<double>()};
+  } catch (const nlohmann::json::exception& e) {
+    return make_error(ErrorKind::Parse, std::string("JSON orientation: ") + e.what());
+  }
+  return m;
+}
+
+std::vector<uint8_t> encode_binary(const HealthMessage& m) {
+  std::vector<uint8_t> out(kHealthMagic, kHealthMagic + 4);
+  put_u64(out, m.seq);
+  put_u64(out, static_cast<uint64_t>(m.t_ns));
+  out.push_back(m.final ? 1 : 0);
+  put_u64(out, m.cycles);
+  put_u64(out, m.overruns);
+  put_u64(out, m.skipped_periods);
+  for (const auto& s : m.sensors) {
+    out.push_back(s ? 1 : 0);
+    if (!s) continue;
+    put_u64(out, s->samples);
+    put_u64(out, s->dropped);
+    put_u64(out, s->errors.value_or(kUnknown));
+    put_u64(out, s->acq_seq);
+    devices::DeviceCounters c = s->counters;
+    for (uint64_t* f : counter_fields(c)) put_u64(out, *f);
+  }
+  PublisherHealth p = m.publisher;
+  for (uint64_t* f : publisher_fields(p)) put_u64(out, *f);
+  return out;
+}
+
+std::string encode_json(const HealthMessage& m) {
+  nlohmann::json j;
+  j["seq"] = m.seq;
+  j["t_ns"] = m.t_ns;
+  j["final"] = m.final;
+  j["loop"] = {{"cycles", m.cycles}, {"overruns", m.overruns}, {"skipped_periods", m.skipped_periods}};
+  j["sensors"] = nlohmann::json::object();
+  for (auto sensor : devices::kAllSensors) {
+    const auto& s = m.sensors[devices::sensor_index(sensor)];
+    if (!s) continue;
+    j["sensors"][devices::sensor_name(sensor)] = {
+        {"samples", s->samples},
+        {"dropped", s->dropped},
+        {"errors", s->errors ? nlohmann::json(*s->errors) : nlohmann::json(nullptr)},
+        {"acq_seq", s->acq_seq},
+        {"counters", counters_json(s->counters)}};
+  }
+  const auto& p = m.publisher;
+  j["publisher"] = {{"queued", p.queued},   {"published", p.published}, {"acknowledged", p.acknowledged},
+                    {"dropped", p.dropped}, {"refused", p.refused},     {"reconnects", p.reconnects}};
+  return j.dump();
+}
+
+Result<HealthMessage> decode_health(std::span<const uint8_t> payload) {
+  HealthMessage m;
+  if (!payload.empty() && payload[0] == 'I') {
+    if (!has_magic(payload, kHealthMagic))
+      return make_error(ErrorKind::Parse, "binary health: bad magic or version (want \"IMH\" 0x01)");
+    Reader r{payload, 4};
+    m.seq = r.u(8);
+    m.t_ns = static_cast<int64_t>(r.u(8));
+    m.final = r.u(1) != 0;
+    m.cycles = r.u(8);
+    m.overruns = r.u(8);
+    m.skipped_periods = r.u(8);
+    for (auto& s : m.sensors) {
+      if (r.u(1) == 0) continue;
+      SensorHealth h;
+      h.samples = r.u(8);
+      h.dropped = r.u(8);
+      if (const uint64_t e = r.u(8); e != kUnknown) h.errors = e;
+      h.acq_seq = r.u(8);
+      for (uint64_t* f : counter_fields(h.counters)) *f = r.u(8);
+      s = h;
+    }
+    for (uint64_t* f : publisher_fields(m.publisher)) *f = r.u(8);
+    if (!r.ok || r.at != payload.size())
+      return make_error(ErrorKind::Parse, "binary health: " + std::to_string(payload.size()) + " bytes, not a whole message");
+    return m;
+  }
+  try {
+    const auto j = nlohmann::json::parse(payload.begin(), payload.end());
+    m.seq = j.at("seq").get<uint64_t>();
+    m.t_ns = j.at("t_ns").get<int64_t>();
+    m.final = j.at("final").get<bool>();
+    m.cycles = j.at("loop").at("cycles").get<uint64_t>();
+    m.overruns = j.at("loop").at("overruns").get<uint64_t>();
+    m.skipped_periods = j.at("loop").at("skipped_periods").get<uint64_t>();
+    for (const auto& [name, v] : j.at("sensors").items()) {
+      IMULAB_TRY_ASSIGN(const auto sensor, sensor_from_name(name));
+      SensorHealth h;
+      h.samples = v.at("samples").get<uint64_t>();
+      h.dropped = v.at("dropped").get<uint64_t>();
+      if (!v.at("errors").is_null()) h.errors = v.at("errors").get<uint64_t>();
+      h.acq_seq = v.at("acq_seq").get<uint64_t>();
+      h.counters = counters_from_json(v.at("counters"));
+      m.sensors[devices::sensor_index(sensor)] = h;
+    }
+    const auto& p = j.at("publisher");
+    m.publisher.queued = p.at("queued").get<uint64_t>();
+    m.publisher.published = p.at("published").get<uint64_t>();
+    m.publisher.acknowledged = p.at("acknowledged").get<uint64_t>();
+    m.publisher.dropped = p.at("dropped").get<uint64_t>();
+    m.publisher.refused = p.at("refused").get<uint64_t>();
+    m.publisher.reconnects = p.at("reconnects").get<uint64_t>();
+  } catch (const nlohmann::json::exception& e) {
+    return make_error(ErrorKind::Parse, std::string("JSON health: ") + e.what());
   }
   return m;
 }

@@ -111,6 +111,11 @@ Result<LoopSummary> PeriodicExecutor::run(PeriodicTask& task) {
       s.max_skipped_in_a_row = std::max(s.max_skipped_in_a_row, skipped);
       next = first_not_passed;
     }
+    if (config_.live != nullptr) {
+      config_.live->cycles.store(s.cycles, std::memory_order_relaxed);
+      config_.live->overruns.store(s.overruns, std::memory_order_relaxed);
+      config_.live->skipped_periods.store(s.skipped_periods, std::memory_order_relaxed);
+    }
     k = next;
   }
   // --- end of the loop ---

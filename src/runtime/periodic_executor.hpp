@@ -79,6 +79,15 @@ enum class StopReason {
 };
 const char* to_string(StopReason r);
 
+// Counters of a run in progress, readable from any thread while it runs
+// (relaxed atomics, stored after every cycle; no allocation): what a health
+// stream reports live. At the end they equal the LoopSummary's.
+struct LiveLoopCounts {
+  std::atomic<uint64_t> cycles{0};
+  std::atomic<uint64_t> overruns{0};
+  std::atomic<uint64_t> skipped_periods{0};
+};
+
 struct ExecutorConfig {
   Nanos period{100'000'000};          // the thesis's 0.1 s
   std::optional<Nanos> duration;      // run the cycles due within this time after the start
@@ -91,6 +100,7 @@ struct ExecutorConfig {
   // loop up to ~2.5 ms). Beyond the range a percentile is only bounded by max.
   HistogramConfig lateness_histogram{Nanos(1'000), 10'000};
   HistogramConfig cost_histogram{Nanos(10'000), 10'000};
+  LiveLoopCounts* live = nullptr;     // optional, updated after every cycle
 };
 
 // Everything a run reports, plain data (text: to_text; JSON: to_json in

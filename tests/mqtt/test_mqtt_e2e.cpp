@@ -2,12 +2,12 @@
 // Mosquitto broker that the test starts on loopback: the subscriber's
 // recording holds every sample the publisher's acquisition made, value for
 // value (against a plain `imulab record` of the same seed), and a broker
-// restart mid-stream at QoS 1 loses at most the message or two in flight,
-// and counts them (PAYLOAD.md, "Delivery").
+// restart mid-stream at QoS 1 loses nothing (PAYLOAD.md, "Delivery").
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <pwd.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
@@ -23,6 +23,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "record/reader.hpp"
 
@@ -115,12 +117,22 @@ bool wait_text(const std::string& path, const std::string& text, std::chrono::mi
   return false;
 }
 
+std::string current_user() {
+  const passwd* pw = getpwuid(geteuid());
+  return pw != nullptr ? pw->pw_name : "root";
+}
+
 class Broker {
  public:
   Broker(const fs::path& dir, int port) : dir_(dir), port_(port) {
     std::ofstream conf(dir / "mosquitto.conf");
     conf << "listener " << port << " 127.0.0.1\n"
          << "allow_anonymous true\n"
+         // Started as root, mosquitto drops to user "mosquitto", which cannot
+         // write this directory (root's, 0755): every save then fails with
+         // "Permission denied" and a restart loses what was queued (the cause
+         // of the first restart test's flakiness). Run it as whoever we are.
+         << "user " << current_user() << "\n"
          << "persistence true\n"  // sessions and queued QoS 1 messages survive a restart (saved on SIGTERM)
          << "persistence_location " << dir.string() << "/\n"
          << "max_queued_messages 0\n";  // no per-client queue limit: the test measures ours
@@ -139,6 +151,12 @@ class Broker {
     if (child_.pid <= 0) return;
     kill(child_.pid, SIGTERM);
     wait_for(child_, 10s);
+  }
+  // Everything the broker logged, all its starts.
+  std::string log() const {
+    std::string all;
+    for (int i = 1; i <= starts_; ++i) all += slurp((dir_ / ("broker" + std::to_string(i) + ".log")).string());
+    return all;
   }
   std::string binary_ = mosquitto_binary();
 
@@ -222,14 +240,110 @@ TEST(MqttEndToEnd, SubscriberRecordsEverySampleOfThePublisher) {
   EXPECT_NE(slurp(sub.err).find("stream ended cleanly"), std::string::npos) << slurp(sub.err);
 }
 
-// Real time, JSON payload, the broker killed (SIGTERM) and restarted on the
-// same port mid-stream: at QoS 1 with the subscriber's persistent session
-// nothing is lost (seq contiguous, the count the publisher announced).
-// DISABLED: flaky (about 1 run in 3, measured 2026-12-14): either up to 11 messages the broker had
-// acknowledged are lost at its restart, or ~226 stay queued in the publisher past finish()'s 5 s
-// (counted as dropped) -- under investigation, see the issue-8 notes. Run with
-// --gtest_also_run_disabled_tests.
-TEST(MqttEndToEnd, DISABLED_BrokerRestartMidStreamLosesAtMostInFlightAndCountsIt) {
+std::vector<nlohmann::json> json_lines(const std::string& path) {
+  std::vector<nlohmann::json> out;
+  std::ifstream f(path);
+  for (std::string line; std::getline(f, line);)
+    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+
+// Virtual time, binary payload, --fusion vqf, the board still for 3 s and
+// then turning at 2000 deg/s about z on top of a 500 deg/s gyro z bias
+// (beyond the ITG-3200's +-2279 deg/s of counts: saturated samples from
+// 3 s): every orientation the subscriber gets is, bit for bit, the one
+// a separate local run of the same seed computes at that gyroscope sample;
+// the final health message holds the run's summary (loop, per-sensor
+// counts) and the saturation count equals the saturated samples recorded.
+TEST(MqttEndToEnd, OrientationAndHealthArriveAsTheRunMadeThem) {
+  ASSERT_FALSE(mosquitto_binary().empty()) << "mosquitto is not installed: run scripts/install-deps";
+  Dir d("orientation");
+  const int port = free_port();
+  Broker broker(d.path, port);
+  ASSERT_TRUE(broker.start()) << slurp((d.path / "broker1.log").string());
+  const std::string url = "mqtt://127.0.0.1:" + std::to_string(port) + "/lab/stick3";
+  const std::string sub_file = (d.path / "sub.imrec").string(), msgs = (d.path / "msgs.jsonl").string();
+  Child sub = spawn({imulab(), "record", "--subscribe", url, "-o", sub_file, "--messages-out", msgs, "--duration", "60"},
+                    (d.path / "sub.out").string(), (d.path / "sub.err").string());
+  ASSERT_TRUE(wait_text(sub.err, "subscribed", 5s)) << slurp(sub.err);
+  std::this_thread::sleep_for(300ms);
+  const std::string sim_config = (d.path / "biased.toml").string();
+  std::ofstream(sim_config) << "[errors]\ngyro_bias_dps = [0.0, 0.0, 500.0]\n";
+  const std::vector<std::string> run = {imulab(), "run", "--bus", "sim", "--sim-config", sim_config, "--seed", "7",
+                                        "--duration", "5", "--turn", "z,2000,3", "--fusion", "vqf"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> a = run;
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  Child pub = spawn(with({"--stats", "--display", "100", "--publish", url + "?format=binary"}),
+                    (d.path / "pub.out").string(), (d.path / "pub.err").string());
+  ASSERT_EQ(wait_for(pub, 60s), 0) << slurp(pub.err);
+  ASSERT_EQ(wait_for(sub, 20s), 0) << slurp(sub.err) << slurp(pub.err);
+  Child ref = spawn(with({"--json", "--display", "0"}), (d.path / "ref.out").string(), (d.path / "ref.err").string());
+  ASSERT_EQ(wait_for(ref, 60s), 0) << slurp(ref.err);
+  const std::string pub_err = slurp(pub.err), sub_err = slurp(sub.err);
+
+  // The local run's fused orientation after each gyroscope sample.
+  std::vector<nlohmann::json> expected;
+  for (auto& j : json_lines(ref.out))
+    if (j["sensor"] == "gyroscope" && !j["fused"].is_null()) expected.push_back(j);
+  ASSERT_GT(expected.size(), 500u);  // 5 s at 125 Hz
+  std::vector<nlohmann::json> orientation, health;
+  for (auto& j : json_lines(msgs)) (j["kind"] == "orientation" ? orientation : health).push_back(j["message"]);
+  ASSERT_EQ(orientation.size(), expected.size()) << sub_err;
+  size_t differ = 0;
+  for (size_t i = 0; i < orientation.size(); ++i) {
+    const auto& o = orientation[i];
+    ASSERT_EQ(o["seq"].get<uint64_t>(), i);  // in order, each once
+    EXPECT_EQ(o["frame"], "ENU");
+    EXPECT_NEAR(o["t_ns"].get<int64_t>() * 1e-9, expected[i]["t_s"].get<double>(), 1e-12) << i;
+    const auto& f = expected[i]["fused"];
+    differ += o["q_wxyz"] == f["q_wxyz"] && o["gyro_bias_rad_s"] == f["gyro_bias_rad_s"] && o["flag_names"] == f["flags"]
+                  ? 0
+                  : 1;
+  }
+  EXPECT_EQ(differ, 0u);
+  // The board turned: the last orientation is not the first (yaw changed).
+  EXPECT_NE(orientation.front()["q_wxyz"], orientation.back()["q_wxyz"]);
+
+  // Health: a message per second of sample time, then the final one.
+  ASSERT_GE(health.size(), 5u) << sub_err;
+  for (size_t i = 0; i < health.size(); ++i) {
+    EXPECT_EQ(health[i]["seq"].get<uint64_t>(), i);
+    EXPECT_EQ(health[i]["final"].get<bool>(), i + 1 == health.size()) << i;
+    if (i > 0) EXPECT_GE(health[i]["loop"]["cycles"].get<uint64_t>(), health[i - 1]["loop"]["cycles"].get<uint64_t>());
+  }
+  EXPECT_GT(health[health.size() - 2]["loop"]["cycles"].get<uint64_t>(), 0u);  // live counts, not zeros
+  const auto& fin = health.back();
+  EXPECT_EQ(fin["loop"]["cycles"].get<uint64_t>(), number_after(pub_err, "(\\d+) cycles in")) << pub_err;
+  EXPECT_EQ(fin["loop"]["overruns"].get<uint64_t>(), number_after(pub_err, "overruns (\\d+),")) << pub_err;
+  EXPECT_EQ(fin["loop"]["skipped_periods"].get<uint64_t>(), number_after(pub_err, "skipped periods (\\d+)")) << pub_err;
+  auto rec = imulab::record::RecordingReader::open(sub_file);
+  ASSERT_TRUE(rec) << rec.error().to_string();
+  for (auto sensor : imulab::devices::kAllSensors) {
+    const std::string name = imulab::devices::sensor_name(sensor);
+    const auto& h = fin["sensors"][name];
+    EXPECT_EQ(h["samples"].get<uint64_t>(), number_after(pub_err, name + ": (\\d+) samples")) << name;
+    EXPECT_EQ(h["dropped"].get<uint64_t>(), number_after(pub_err, name + ": \\d+ samples, (\\d+) dropped")) << name;
+    EXPECT_EQ(h["errors"].get<uint64_t>(), number_after(pub_err, name + ": \\d+ samples, \\d+ dropped, (\\d+) errors"))
+        << name;
+    uint64_t saturated = 0;
+    for (const auto& x : rec->samples(sensor)) saturated += (x.sample.flags & 7u) != 0 ? 1 : 0;
+    EXPECT_EQ(h["counters"]["saturated"].get<uint64_t>(), saturated) << name;
+    if (sensor == imulab::devices::SensorId::Gyro) EXPECT_GT(saturated, 100u);  // 2 s at 2500 deg/s: 250 samples
+  }
+  EXPECT_NE(sub_err.find("orientation: " + std::to_string(expected.size()) + " messages, 0 missing"), std::string::npos)
+      << sub_err;
+}
+
+// Real time, JSON payload, the broker stopped (SIGTERM: it saves its
+// persistence file) and restarted on the same port mid-stream: at QoS 1,
+// with the broker's persistence (Broker above) and the subscriber's
+// persistent session, nothing is lost -- every sample the acquisition made
+// is in the subscriber's file, seq contiguous, in time order, and the
+// subscriber exits 0. Redeliveries are allowed (skipped by seq).
+TEST(MqttEndToEnd, BrokerRestartMidStreamLosesNothingAtQos1) {
   ASSERT_FALSE(mosquitto_binary().empty()) << "mosquitto is not installed: run scripts/install-deps";
   Dir d("restart");
   const int port = free_port();
@@ -248,33 +362,28 @@ TEST(MqttEndToEnd, DISABLED_BrokerRestartMidStreamLosesAtMostInFlightAndCountsIt
   broker.stop();
   std::this_thread::sleep_for(1s);  // the broker is away: the publisher keeps acquiring and queueing
   ASSERT_TRUE(broker.start()) << "restart on port " << port;
+  // It saved its state on SIGTERM, and found it again.
+  EXPECT_NE(broker.log().find("Saving in-memory database"), std::string::npos) << broker.log();
+  EXPECT_EQ(broker.log().find("Error"), std::string::npos) << broker.log();
   ASSERT_EQ(wait_for(pub, 40s), 0) << slurp(pub.err);
   const int sub_status = wait_for(sub, 30s);
   const std::string pub_err = slurp(pub.err), sub_err = slurp(sub.err);
-  ASSERT_TRUE(sub_status == 0 || sub_status == 1) << sub_err << pub_err;
+  EXPECT_EQ(sub_status, 0) << sub_err << pub_err;  // 0 only on a clean end with nothing missing
   EXPECT_GE(number_after(pub_err, "(\\d+) reconnects"), 1u) << pub_err;
   EXPECT_NE(pub_err.find(" 0 dropped (queue full), 0 refused"), std::string::npos) << pub_err;
+  EXPECT_EQ(pub_err.find("gave up"), std::string::npos) << pub_err;
   auto a = imulab::record::RecordingReader::open(sub_file);
   ASSERT_TRUE(a) << a.error().to_string();
-  uint64_t total_missing = 0;
   for (auto sensor : imulab::devices::kAllSensors) {
     const std::string name = imulab::devices::sensor_name(sensor);
     const uint64_t acquired = number_after(pub_err, name + ": (\\d+) samples");
+    ASSERT_NE(acquired, UINT64_MAX) << pub_err;
     const auto x = a->samples(sensor);
-    // Measured (mosquitto 2.0.11): in some runs the few messages (up to 11 of
-    // ~1800 seen) that the broker had acknowledged to the publisher when it stopped do not reach the
-    // subscriber after the restart. It is never silent: the subscriber counts
-    // it missing (seq gap) and exits 1. The bound says "at most what was in
-    // flight", not "nothing" -- PAYLOAD.md states it.
-    const uint64_t missing = number_after(sub_err, name + ": \\d+ samples, (\\d+) missing");
-    ASSERT_NE(missing, UINT64_MAX) << sub_err;
-    EXPECT_EQ(x.size() + missing, acquired) << name << "\n" << sub_err << pub_err;
-    EXPECT_LE(missing, std::max<uint64_t>(2, acquired / 50)) << name << "\n" << sub_err;  // ~50 ms of stream, not 1 s
-    total_missing += missing;
+    EXPECT_EQ(x.size(), acquired) << name << "\n" << sub_err << pub_err;
+    EXPECT_EQ(number_after(sub_err, name + ": \\d+ samples, (\\d+) missing"), 0u) << name << "\n" << sub_err;
     for (size_t i = 1; i < x.size(); ++i) ASSERT_LT(x[i - 1].sample.t, x[i].sample.t) << name << " at " << i;
   }
   EXPECT_NE(sub_err.find("stream ended cleanly"), std::string::npos) << sub_err;
-  EXPECT_EQ(sub_status, total_missing == 0 ? 0 : 1) << sub_err;  // a loss is an exit status, not only a line
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "fusion/filter.hpp"
 #include "mqtt/payload.hpp"
 
 namespace imulab::mqtt {
@@ -106,6 +107,111 @@ TEST(MqttUrl, RefusesWhatItCannotUse) {
   for (const char* bad : {"http://h/t", "mqtt://h", "mqtt:///t", "mqtt://h:0/t", "mqtt://h:99999/t", "mqtt://h:x/t",
                           "mqtt://h/", "mqtt://h/a/#", "mqtt://h/t?format=xml", "mqtt://h/t?qos=3", "mqtt://h/t?retain=1"})
     EXPECT_FALSE(parse_url(bad)) << bad;
+}
+
+// An orientation whose numbers are not short in decimal, and flags set.
+OrientationMessage orientation() {
+  OrientationMessage m;
+  m.seq = 4242;
+  m.t_ns = 7'008'000'000;
+  const double h = std::sqrt(0.5);  // 90 deg about z: q = (cos 45, 0, 0, sin 45)
+  m.q_wxyz = {h, 1e-17, -1.0 / 3.0 * 1e-9, h};
+  m.gyro_bias_rad_s = {0.1 + 0.2, -5e-300, 1.0 / 7.0};
+  m.flags = fusion::kAtRest | fusion::kMagUnavailable;
+  m.filter = "vqf";
+  m.roll_pitch_heading_deg = std::array<double, 3>{0.5, -1.25, 90.0};
+  return m;
+}
+
+HealthMessage health() {
+  HealthMessage m;
+  m.seq = 7;
+  m.t_ns = 9'000'000'001;
+  m.final = true;
+  m.cycles = 3600;
+  m.overruns = 2;
+  m.skipped_periods = 5;
+  SensorHealth g;
+  g.samples = 1125;
+  g.dropped = 3;
+  g.errors = 1;
+  g.acq_seq = 1127;
+  g.counters.samples = 1128;
+  g.counters.bus_errors = 1;
+  g.counters.saturated = 400;
+  g.counters.reconfigurations = 1ull << 50;
+  m.sensors[devices::sensor_index(devices::SensorId::Gyro)] = g;
+  SensorHealth a;  // a live one: errors unknown
+  a.samples = 900;
+  a.counters.not_ready = 17;
+  m.sensors[devices::sensor_index(devices::SensorId::Accel)] = a;
+  m.publisher = {1, 2030, 2029, 4, 5, 6};
+  return m;
+}
+
+void expect_same(const HealthMessage& a, const HealthMessage& b) {
+  // Both forms carry every field: compare their JSON text (exact numbers).
+  EXPECT_EQ(encode_json(a), encode_json(b));
+  EXPECT_EQ(a.final, b.final);
+  EXPECT_FALSE(b.sensors[devices::sensor_index(devices::SensorId::Mag)].has_value());
+  ASSERT_TRUE(b.sensors[devices::sensor_index(devices::SensorId::Accel)].has_value());
+  EXPECT_FALSE(b.sensors[devices::sensor_index(devices::SensorId::Accel)]->errors.has_value());
+  EXPECT_EQ(b.sensors[devices::sensor_index(devices::SensorId::Gyro)]->counters.reconfigurations, 1ull << 50);
+}
+
+TEST(MqttPayload, OrientationRoundTripsExactlyInBothForms) {
+  const OrientationMessage m = orientation();
+  const auto bin = encode_binary(m);
+  EXPECT_EQ(bin.size(), 80u);
+  for (const auto& payload : {bin, [&] {
+         const std::string j = encode_json(m);
+         return std::vector<uint8_t>(j.begin(), j.end());
+       }()}) {
+    auto d = decode_orientation(payload);
+    ASSERT_TRUE(d) << d.error().to_string();
+    EXPECT_EQ(d->seq, m.seq);
+    EXPECT_EQ(d->t_ns, m.t_ns);
+    EXPECT_EQ(d->q_wxyz, m.q_wxyz);  // bit for bit
+    EXPECT_EQ(d->gyro_bias_rad_s, m.gyro_bias_rad_s);
+    EXPECT_EQ(d->flags, m.flags);
+  }
+  // JSON only: the filter, the frame and the angles.
+  const auto j = nlohmann::json::parse(encode_json(m));
+  EXPECT_EQ(j.at("frame"), "ENU");
+  EXPECT_EQ(j.at("filter"), "vqf");
+  EXPECT_EQ(j.at("flag_names"), nlohmann::json::array({"at rest", "mag unavailable"}));
+  EXPECT_EQ(j.at("heading_deg").get<double>(), 90.0);
+}
+
+TEST(MqttPayload, HealthRoundTripsExactlyInBothForms) {
+  const HealthMessage m = health();
+  auto b = decode_health(encode_binary(m));
+  ASSERT_TRUE(b) << b.error().to_string();
+  expect_same(m, *b);
+  const std::string text = encode_json(m);
+  auto j = decode_health(std::vector<uint8_t>(text.begin(), text.end()));
+  ASSERT_TRUE(j) << j.error().to_string();
+  expect_same(m, *j);
+  const auto parsed = nlohmann::json::parse(text);
+  EXPECT_EQ(parsed["loop"]["overruns"], 2);
+  EXPECT_EQ(parsed["sensors"]["gyroscope"]["counters"]["saturated"], 400);
+  EXPECT_TRUE(parsed["sensors"]["accelerometer"]["errors"].is_null());
+}
+
+TEST(MqttPayload, CutOrForeignOrientationAndHealthAreErrors) {
+  auto bin = encode_binary(orientation());
+  bin.pop_back();
+  auto o = decode_orientation(bin);
+  ASSERT_FALSE(o);
+  EXPECT_NE(o.error().to_string().find("80"), std::string::npos) << o.error().to_string();
+  auto h = encode_binary(health());
+  h.resize(h.size() - 8);
+  EXPECT_FALSE(decode_health(h));
+  EXPECT_FALSE(decode_health(encode_binary(orientation())));  // the other magic
+  const std::string wrong_frame = R"({"seq":0,"t_ns":0,"frame":"NED","q_wxyz":[1,0,0,0],"gyro_bias_rad_s":[0,0,0],"flags":0})";
+  auto f = decode_orientation(std::vector<uint8_t>(wrong_frame.begin(), wrong_frame.end()));
+  ASSERT_FALSE(f);
+  EXPECT_NE(f.error().to_string().find("ENU"), std::string::npos);
 }
 
 }  // namespace

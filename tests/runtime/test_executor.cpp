@@ -144,6 +144,36 @@ TEST_F(ExecutorTest, AnOverrunSkipsThePassedDeadlinesAndCountsThemNoCatchUpBurst
   EXPECT_EQ(r->cost.max, ms(25));
 }
 
+// ExecutorConfig::live: read while the loop runs (here from the task, the
+// loop's thread; the MQTT health reads it from another), it counts the
+// cycles done so far and the overrun as soon as the cycle that overran ends;
+// at the end it equals the summary.
+TEST_F(ExecutorTest, LiveCountsFollowTheRunAndEndEqualToTheSummary) {
+  VirtualClock clock;
+  LiveLoopCounts live;
+  ExecutorConfig cfg;
+  cfg.period = ms(10);
+  cfg.max_cycles = 6;
+  cfg.live = &live;
+  PeriodicExecutor ex(clock, cfg);
+  Journal j;
+  std::vector<uint64_t> seen_cycles, seen_overruns;
+  auto task = journal_task(j, [&](const CycleInfo& c) {
+    seen_cycles.push_back(live.cycles.load());
+    seen_overruns.push_back(live.overruns.load());
+    if (c.index == 3) clock.spend(ms(25));  // deadlines 40 and 50 pass
+    return CycleAction::Continue;
+  });
+  auto r = ex.run(task);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(seen_cycles, (std::vector<uint64_t>{0, 1, 2, 3, 4, 5}));
+  EXPECT_EQ(seen_overruns, (std::vector<uint64_t>{0, 0, 0, 1, 1, 1}));
+  EXPECT_EQ(live.cycles.load(), r->cycles);
+  EXPECT_EQ(live.overruns.load(), r->overruns);
+  EXPECT_EQ(live.skipped_periods.load(), r->skipped_periods);
+  EXPECT_EQ(live.skipped_periods.load(), 2u);
+}
+
 TEST_F(ExecutorTest, ALateWakeUpPastTheNextDeadlineIsAnOverrunToo) {
   // Woken 15 ms late on cycle 2 (a preempted thread): deadline 3 passed before the work began.
   LateClock clock([](int k) { return k == 2 ? ms(15) : Nanos(0); });
