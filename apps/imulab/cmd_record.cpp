@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "iio/iio.hpp"
 #include "mqtt/stream.hpp"
 #include "processing/output.hpp"
 #include "processing/processor.hpp"
@@ -37,6 +38,9 @@ struct LoopOptions {
   std::optional<int> fifo_priority;
   bool lock_memory = false;
   std::vector<int> cpus;
+  // --bus iio: the buffered scans instead of one-shot sysfs reads, and the trigger to set.
+  bool iio_buffered = false;
+  std::string iio_trigger;
 };
 
 struct RecordOptions {
@@ -86,22 +90,150 @@ runtime::AcquisitionConfig loop_config(bool thesis_loop) {
   return thesis_loop ? runtime::AcquisitionConfig::thesis() : runtime::AcquisitionConfig{};
 }
 
+// The chips a loop command reads: through the i2c drivers (a /dev/i2c-N or
+// the emulator), or through the kernel's own drivers (--bus iio).
+struct LoopInput {
+  std::unique_ptr<Session> session;  // i2c
+  devices::ProbeReport probe;
+  std::unique_ptr<devices::SensorStick> stick;
+  std::optional<iio::IioStick> iio;  // --bus iio
+  iio::Paths iio_paths;
+  // The kernel stamps buffered scans on CLOCK_MONOTONIC (start_buffer asks
+  // for it), this clock's epoch 0: the scans' times need no offset.
+  MonotonicClock iio_clock;
+
+  Clock& clock() { return session ? session->clock() : iio_clock; }
+  // The emulator on virtual time: the loop and a publisher wait for room rather than drop.
+  bool virtual_time() { return dynamic_cast<VirtualClock*>(&clock()) != nullptr; }
+  const sim::StickConfig* emulated() { return session && session->stick() ? &session->stick()->config() : nullptr; }
+};
+
+// The part the kernel's driver name stands for (the names of iio::spec).
+std::string iio_part(const std::string& driver_name) {
+  if (driver_name == "adxl345") return "ADXL345";
+  if (driver_name == "hmc5883l" || driver_name == "hmc5883") return "HMC5883L";
+  if (driver_name == "hmc5843") return "HMC5843";
+  if (driver_name == "hmc5983") return "HMC5983";
+  if (driver_name == "itg3200") return "ITG-3200";
+  return driver_name;
+}
+
+// One periodic task for either input: the i2c acquisition (each chip when
+// it has a sample, runtime::Acquisition), or the IIO devices: every cycle
+// the buffered scans that arrived, or a one-shot sysfs read of each chip
+// when due at its sampling_frequency.
+class LoopSource {
+ public:
+  LoopSource(LoopInput& in, const LoopOptions& o, runtime::SampleRing& ring, const char* command)
+      : in_(in), o_(o), ring_(ring), command_(command) {
+    if (!in.iio)
+      acquisition_.emplace(runtime::AcquisitionDevices{in.stick->accel(), in.stick->gyro(), in.stick->hmc5883l(),
+                                                       in.stick->qmc5883l()},
+                           in.clock(), ring, loop_config(o.thesis_loop));
+  }
+  Nanos period() const { return loop_config(o_.thesis_loop).base_period; }
+
+  Status initialise() {
+    if (acquisition_) return acquisition_->initialise();
+    const Nanos now = in_.clock().now();
+    for (auto& s : in_.iio->sensors) {
+      const size_t i = devices::sensor_index(s.sensor());
+      if (o_.iio_buffered) {
+        std::string note;
+        const std::optional<std::string> trigger =
+            o_.iio_trigger.empty() ? std::nullopt : std::optional<std::string>(o_.iio_trigger);
+        IMULAB_TRY(s.start_buffer(256, trigger, &note));
+        if (!note.empty()) std::fprintf(stderr, "imulab %s: %s\n", command_, note.c_str());
+      } else {
+        IMULAB_TRY_ASSIGN(const double hz, s.sampling_frequency_hz());
+        if (!(hz > 0.0))
+          return make_error(ErrorKind::Unsupported, "sampling_frequency must be > 0 Hz for one-shot reads")
+              .with_device(in_.iio_paths.sysfs_root + "/" + s.dir() + "/sampling_frequency");
+        every_[i] = from_seconds(1.0 / hz);
+        next_due_[i] = now;
+      }
+      present_[i] = true;
+    }
+    scratch_.reserve(1024);
+    return {};
+  }
+
+  void cycle() {
+    if (acquisition_) {
+      acquisition_->cycle();
+      return;
+    }
+    for (auto& s : in_.iio->sensors) {
+      const size_t i = devices::sensor_index(s.sensor());
+      scratch_.clear();
+      Status st;
+      if (o_.iio_buffered) {
+        st = s.read_buffered(in_.clock(), scratch_);
+      } else {
+        const Nanos now = in_.clock().now();
+        if (now < next_due_[i]) continue;
+        // The next read one period on, or now when the loop fell behind (missed reads are not made up).
+        next_due_[i] = std::max(next_due_[i] + every_[i], now);
+        auto one = s.read_oneshot(in_.clock());
+        if (one) scratch_.push_back(*one);
+        else st = std::move(one.error());
+      }
+      if (!st) ++errors_[i];
+      for (const auto& x : scratch_) {
+        if (ring_.try_push(x)) ++samples_[i];
+        else ++dropped_[i];
+      }
+    }
+  }
+
+  void finalise() {
+    if (acquisition_) {
+      acquisition_->finalise();
+      return;
+    }
+    if (o_.iio_buffered)
+      for (auto& s : in_.iio->sensors) (void)s.stop_buffer();
+  }
+
+  // Samples pushed, dropped (ring full) and read errors of a sensor that is there.
+  std::optional<mqtt::RunTotals::Sensor> counts(devices::SensorId sensor) const {
+    if (acquisition_) {
+      if (!acquisition_->present(sensor)) return std::nullopt;
+      const auto& sc = acquisition_->counters()[sensor];
+      return mqtt::RunTotals::Sensor{sc.samples, sc.dropped, sc.errors};
+    }
+    const size_t i = devices::sensor_index(sensor);
+    if (!present_[i]) return std::nullopt;
+    return mqtt::RunTotals::Sensor{samples_[i], dropped_[i], errors_[i]};
+  }
+
+ private:
+  LoopInput& in_;
+  const LoopOptions& o_;
+  runtime::SampleRing& ring_;
+  const char* command_;
+  std::optional<runtime::Acquisition> acquisition_;
+  std::vector<devices::SensorSample> scratch_;
+  std::array<bool, 3> present_{};
+  std::array<Nanos, 3> every_{}, next_due_{};
+  std::array<uint64_t, 3> samples_{}, dropped_{}, errors_{};
+};
+
 // The acquisition loop: the periodic task reads the chips into a ring, a
 // consumer thread hands each sample to `sink` (file or screen I/O happens
 // there, never in the loop) and calls `flush` when the ring runs dry. Prints
 // the loop's timing summary and per-sensor counts on stderr.
 // With `stream`: its health messages get the loop's live counters, and its
 // final one the run's totals.
-Result<runtime::LoopSummary> run_loop(Session& s, devices::SensorStick& st, const LoopOptions& o, const char* command,
+Result<runtime::LoopSummary> run_loop(LoopInput& in, const LoopOptions& o, const char* command,
                                       std::function<void(const devices::SensorSample&)> sink,
                                       std::function<void()> flush, bool print_summary = true,
                                       mqtt::Stream* stream = nullptr) {
   runtime::SampleRing ring(1 << 14);  // a few seconds of every sensor
   runtime::RingWriter<devices::SensorSample> drain(ring, std::move(sink), std::move(flush));
-  runtime::AcquisitionConfig ac = loop_config(o.thesis_loop);
-  runtime::Acquisition acquisition({st.accel(), st.gyro(), st.hmc5883l(), st.qmc5883l()}, s.clock(), ring, ac);
+  LoopSource source(in, o, ring, command);
   runtime::ExecutorConfig ec;
-  ec.period = ac.base_period;
+  ec.period = source.period();
   // --duration 0: until Ctrl-C or SIGTERM (systemctl stop), as a service records.
   if (o.duration_s > 0.0) ec.duration = from_seconds(o.duration_s);
   if (o.fifo_priority) ec.realtime.fifo_priority = *o.fifo_priority;
@@ -115,21 +247,21 @@ Result<runtime::LoopSummary> run_loop(Session& s, devices::SensorStick& st, cons
                               live.skipped_periods.load(std::memory_order_relaxed)};
     });
   }
-  const bool virtual_time = dynamic_cast<VirtualClock*>(&s.clock()) != nullptr;
-  runtime::FunctionTask task([&] { return acquisition.initialise(); },
+  const bool virtual_time = in.virtual_time();
+  runtime::FunctionTask task([&] { return source.initialise(); },
                              [&](const runtime::CycleInfo&) {
-                               acquisition.cycle();
+                               source.cycle();
                                // Virtual time outruns any disk or terminal: wait (in real time
                                // only) for the consumer instead of dropping samples.
                                while (virtual_time && ring.size() > ring.capacity() / 2)
                                  std::this_thread::sleep_for(std::chrono::microseconds(200));
                                return runtime::CycleAction::Continue;
                              },
-                             [&] { acquisition.finalise(); });
+                             [&] { source.finalise(); });
   auto signals = runtime::ScopedStopSignals::install();  // Ctrl-C ends the loop; finalise still runs
   if (!signals) return signals.error();
   drain.start();
-  runtime::PeriodicExecutor executor(s.clock(), ec);
+  runtime::PeriodicExecutor executor(in.clock(), ec);
   auto summary = executor.run(task);
   drain.stop();
   if (stream != nullptr) stream->set_loop_counts({});  // `live` ends here
@@ -139,27 +271,19 @@ Result<runtime::LoopSummary> run_loop(Session& s, devices::SensorStick& st, cons
   }
   for (const auto& w : summary->realtime.warnings) std::fprintf(stderr, "imulab %s: %s\n", command, w.c_str());
   if (print_summary) std::fprintf(stderr, "%s", runtime::to_text(*summary).c_str());
-  const auto& c = acquisition.counters();
+  mqtt::RunTotals totals;
+  totals.loop = {summary->cycles, summary->overruns, summary->skipped_periods};
   for (auto sensor : devices::kAllSensors) {
-    if (!acquisition.present(sensor)) continue;
-    const auto& sc = c[sensor];
+    const auto sc = source.counts(sensor);
+    if (!sc) continue;
     std::fprintf(stderr, "imulab %s: %s: %llu samples, %llu dropped, %llu errors\n", command,
-                 devices::sensor_name(sensor), static_cast<unsigned long long>(sc.samples),
-                 static_cast<unsigned long long>(sc.dropped), static_cast<unsigned long long>(sc.errors));
+                 devices::sensor_name(sensor), static_cast<unsigned long long>(sc->samples),
+                 static_cast<unsigned long long>(sc->dropped), static_cast<unsigned long long>(sc->errors));
+    totals.sensors[devices::sensor_index(sensor)] = *sc;
   }
-  if (stream != nullptr) {
-    mqtt::RunTotals totals;
-    totals.loop = {summary->cycles, summary->overruns, summary->skipped_periods};
-    for (auto sensor : devices::kAllSensors)
-      if (acquisition.present(sensor))
-        totals.sensors[devices::sensor_index(sensor)] = mqtt::RunTotals::Sensor{c[sensor].samples, c[sensor].dropped, c[sensor].errors};
-    stream->finish(totals);
-  }
+  if (stream != nullptr) stream->finish(totals);
   return summary;
 }
-
-// The emulator on virtual time: a publisher waits for room rather than drop.
-bool virtual_time(Session& s) { return dynamic_cast<VirtualClock*>(&s.clock()) != nullptr; }
 
 // record --subscribe: a remote board's stream into FILE.
 int run_record_subscribed(const std::string& url, const std::string& output, bool overwrite,
@@ -175,42 +299,75 @@ int run_record_subscribed(const std::string& url, const std::string& output, boo
   return summary->complete() ? kExitOk : kExitCheckFailed;
 }
 
-// Opens the bus and the chips for a loop command.
-struct OpenStick {
-  std::unique_ptr<Session> session;
-  devices::ProbeReport probe;
-  std::unique_ptr<devices::SensorStick> stick;
-};
-Result<OpenStick> open_stick(const BusOptions& bus, const DriverOptions& driver_options, const char* command) {
+// Opens the bus and the chips for a loop command (--bus iio: the kernel's
+// IIO devices, found by driver name).
+Result<std::unique_ptr<LoopInput>> open_input(const BusOptions& bus, const DriverOptions& driver_options,
+                                              const LoopOptions& loop, const char* command) {
+  auto in = std::make_unique<LoopInput>();
+  if (bus.bus == "iio") {
+    if (loop.thesis_loop)
+      return make_error(ErrorKind::InvalidArgument,
+                        "--thesis-loop polls the chips over I2C every 0.1 s; with --bus iio the kernel's drivers "
+                        "deliver each chip at its sampling_frequency");
+    in->iio_paths = {bus.iio_sysfs_root, bus.iio_dev_root};
+    IMULAB_TRY_ASSIGN(iio::IioStick found, iio::open_stick(in->iio_paths));
+    for (const auto& n : found.notes) std::fprintf(stderr, "imulab %s: %s\n", command, n.c_str());
+    std::string which;
+    for (const auto& s : found.sensors) which += (which.empty() ? "" : ", ") + s.name() + " at " + s.dir();
+    std::fprintf(stderr, "imulab: bus: the kernel's IIO drivers under %s (%s; %s)\n", in->iio_paths.sysfs_root.c_str(),
+                 which.c_str(), loop.iio_buffered ? "buffered" : "one-shot sysfs reads");
+    in->iio = std::move(found);
+    return in;
+  }
+  if (loop.iio_buffered || !loop.iio_trigger.empty())
+    return make_error(ErrorKind::InvalidArgument, "--iio-buffered and --iio-trigger are for --bus iio");
   IMULAB_TRY_ASSIGN(auto drivers, stick_driver_config(driver_options));
-  OpenStick out;
-  IMULAB_TRY_ASSIGN(out.session, Session::open(bus));
-  out.probe = devices::probe_sensor_stick(out.session->bus());
+  IMULAB_TRY_ASSIGN(in->session, Session::open(bus));
+  in->probe = devices::probe_sensor_stick(in->session->bus());
   std::vector<std::string> notes;
-  auto stick = devices::SensorStick::open(out.session->bus(), out.session->clock(), out.probe, drivers, notes);
+  auto stick = devices::SensorStick::open(in->session->bus(), in->session->clock(), in->probe, drivers, notes);
   for (const auto& n : notes) std::fprintf(stderr, "imulab %s: %s\n", command, n.c_str());
-  IMULAB_TRY_ASSIGN(out.stick, std::move(stick));
-  return out;
+  IMULAB_TRY_ASSIGN(in->stick, std::move(stick));
+  return in;
 }
 
 // What produced the data, and how it is to be processed: replay builds its
 // Processor from this header as the live loop does (gyro_sample_period_s).
-record::Header make_header(Session& s, const devices::ProbeReport& probe, devices::SensorStick& stick,
-                           bool thesis_loop, const std::optional<LoadedCalibration>& calibration) {
+record::Header make_header(LoopInput& in, const LoopOptions& loop, const std::optional<LoadedCalibration>& calibration) {
   record::Header h = record::header_for_now();
   h.software_version = "imulab 0.1.0";
+  if (calibration) {
+    h.calibration_id = calibration->id;
+    h.calibration_toml = calibration->toml;
+  }
+  h.extra.emplace_back(replay::kScheduleKey, replay::schedule_name(loop_config(loop.thesis_loop).schedule));
+  if (in.iio) {
+    // The kernel owns the chips: no register snapshot and no identification
+    // registers (the driver checked them when it bound); the source says so.
+    h.extra.emplace_back("source", "iio");
+    h.extra.emplace_back("iio_mode", loop.iio_buffered ? "buffered" : "one-shot");
+    for (auto& s : in.iio->sensors) {
+      record::ChipInfo c;
+      c.sensor = s.sensor();
+      c.part = iio_part(s.name());
+      c.bus = "iio:" + in.iio_paths.sysfs_root + "/" + s.dir();
+      c.address = iio::i2c_address(in.iio_paths, s.dir()).value_or(0);
+      const double lsb = 1.0 / s.scale_si();
+      c.lsb_per_unit = {lsb, lsb, lsb};
+      auto hz = s.sampling_frequency_hz();
+      c.output_rate_hz = hz ? *hz : 0.0;
+      h.chips.push_back(std::move(c));
+    }
+    return h;
+  }
+  Session& s = *in.session;
   h.emulated = s.emulated();
   if (s.stick() != nullptr) {
     h.emulator_seed = s.stick()->config().seed;
     h.scenario_toml = sim::to_toml(s.stick()->config());
   }
-  if (calibration) {
-    h.calibration_id = calibration->id;
-    h.calibration_toml = calibration->toml;
-  }
-  h.extra.emplace_back(replay::kScheduleKey, replay::schedule_name(loop_config(thesis_loop).schedule));
   if (!s.turn().empty()) h.extra.emplace_back("emulator_turn", s.turn());
-  h.chips = replay::describe_chips(s.bus(), probe, stick);
+  h.chips = replay::describe_chips(s.bus(), in.probe, *in.stick);
   return h;
 }
 
@@ -221,12 +378,11 @@ Result<std::optional<LoadedCalibration>> calibration_option(const ProcessingOpti
 }
 
 // The processing of the live samples, as replay will redo it from the header.
-Result<processing::Processor> live_processor(const ProcessingOptions& o, Session& s, const record::Header& header,
+Result<processing::Processor> live_processor(const ProcessingOptions& o, LoopInput& in, const record::Header& header,
                                              const std::optional<LoadedCalibration>& calibration,
                                              const char* command) {
   IMULAB_TRY_ASSIGN(const double gyro_period_s, gyro_sample_period_s(header));
-  const double declination =
-      resolve_declination(o, s.stick() != nullptr ? &s.stick()->config() : nullptr, command);
+  const double declination = resolve_declination(o, in.emulated(), command);
   return make_processor(o, gyro_period_s, declination, calibration ? calibration->file : calib::CalibrationFile{});
 }
 
@@ -243,17 +399,15 @@ Result<std::FILE*> create_text_file(const std::string& path, bool overwrite) {
 int run_record(const RecordOptions& o) {
   auto calibration = calibration_option(o.processing);
   if (!calibration) return report_failure("record", calibration.error());
-  auto opened = open_stick(o.bus, o.drivers, "record");
+  auto opened = open_input(o.bus, o.drivers, o.loop, "record");
   if (!opened) return report_failure("record", opened.error());
-  Session& s = *opened->session;
-  devices::SensorStick& st = *opened->stick;
-  const devices::ProbeReport& probe = opened->probe;
-  const record::Header header = make_header(s, probe, st, o.loop.thesis_loop, *calibration);
+  LoopInput& in = **opened;
+  const record::Header header = make_header(in, o.loop, *calibration);
 
   // --angles-out: the processing of every sample as it is recorded, at full precision.
   std::optional<processing::Processor> processor;
   if (!o.angles_out.empty() || (!o.publish.empty() && !o.processing.fusion_filter.empty())) {
-    auto p = live_processor(o.processing, s, header, *calibration, "record");
+    auto p = live_processor(o.processing, in, header, *calibration, "record");
     if (!p) return report_failure("record", p.error());
     processor = std::move(*p);
   }
@@ -308,13 +462,13 @@ int run_record(const RecordOptions& o) {
 
   std::unique_ptr<mqtt::Stream> stream;
   if (!o.publish.empty()) {
-    auto started = mqtt::Stream::start(o.publish, header, virtual_time(s), "record", std::move(stream_fusion));
+    auto started = mqtt::Stream::start(o.publish, header, in.virtual_time(), "record", std::move(stream_fusion));
     if (!started) return report_failure("record", started.error());
     stream = std::move(*started);
   }
   std::optional<Error> write_error;
   auto summary = run_loop(
-      s, st, o.loop, "record",
+      in, o.loop, "record",
       [&](const devices::SensorSample& r) {
         if (stream) stream->feed(r);
         if (write_error) return;
@@ -349,11 +503,11 @@ int run_record(const RecordOptions& o) {
 int run_run(const RunOptions& o) {
   auto calibration = calibration_option(o.processing);
   if (!calibration) return report_failure("run", calibration.error());
-  auto opened = open_stick(o.bus, o.drivers, "run");
+  auto opened = open_input(o.bus, o.drivers, o.loop, "run");
   if (!opened) return report_failure("run", opened.error());
-  Session& s = *opened->session;
-  const record::Header header = make_header(s, opened->probe, *opened->stick, o.loop.thesis_loop, *calibration);
-  auto processor = live_processor(o.processing, s, header, *calibration, "run");
+  LoopInput& in = **opened;
+  const record::Header header = make_header(in, o.loop, *calibration);
+  auto processor = live_processor(o.processing, in, header, *calibration, "run");
   if (!processor) return report_failure("run", processor.error());
   const auto format = o.json     ? processing::LineFormat::Json
                       : o.angles ? processing::LineFormat::Angles
@@ -364,12 +518,12 @@ int run_run(const RunOptions& o) {
   ProcessedLines lines(std::move(*processor), format, from_seconds(o.display_period_s), stdout, "run");
   std::unique_ptr<mqtt::Stream> stream;
   if (!o.publish.empty()) {
-    auto started = mqtt::Stream::start(o.publish, header, virtual_time(s), "run", std::move(stream_fusion));
+    auto started = mqtt::Stream::start(o.publish, header, in.virtual_time(), "run", std::move(stream_fusion));
     if (!started) return report_failure("run", started.error());
     stream = std::move(*started);
   }
   auto summary = run_loop(
-      s, *opened->stick, o.loop, "run",
+      in, o.loop, "run",
       [&](const devices::SensorSample& r) {
         if (stream) stream->feed(r);
         lines.feed(r);
@@ -417,6 +571,15 @@ void add_loop_options(CLI::App& cmd, LoopOptions& o, BusOptions& bus) {
       ->group("Real time");
   cmd.add_flag("--mlock", o.lock_memory, "mlockall() the process (warns if refused)")->group("Real time");
   cmd.add_option("--cpu", o.cpus, "Pin the loop to these CPUs")->group("Real time");
+  cmd.add_flag("--iio-buffered", o.iio_buffered,
+               "--bus iio: read the buffered scans of /dev/iio:deviceN (kernel time stamps) instead of one-shot "
+               "sysfs _raw reads at each chip's sampling_frequency")
+      ->group("Linux hardware");
+  cmd.add_option("--iio-trigger", o.iio_trigger,
+                 "--iio-buffered: the IIO trigger to write to each device's trigger/current_trigger (default: "
+                 "the one set, else the device's own NAME-devN when there is one; said on stderr)")
+      ->type_name("NAME")
+      ->group("Linux hardware");
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <limits.h>
+#include <stdlib.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -302,7 +304,46 @@ Result<devices::SensorSample> IioSensor::read_oneshot(Clock& clock) {
   return make_sample(clock.now(), raw, temp_c);
 }
 
-Status IioSensor::start_buffer(unsigned length_scans) {
+std::optional<uint16_t> i2c_address(const Paths& paths, const std::string& dir) {
+  char resolved[PATH_MAX];
+  const std::string link = paths.sysfs_root + "/" + dir;
+  if (::realpath(link.c_str(), resolved) == nullptr) return std::nullopt;
+  std::string parent(resolved);
+  const auto slash = parent.find_last_of('/');
+  if (slash == std::string::npos || slash == 0) return std::nullopt;
+  parent.resize(slash);
+  const std::string client = parent.substr(parent.find_last_of('/') + 1);  // "1-0053"
+  const auto dash = client.find('-');
+  if (dash == std::string::npos || dash == 0 || client.size() != dash + 5) return std::nullopt;
+  unsigned address = 0;
+  for (size_t i = dash + 1; i < client.size(); ++i) {
+    const char c = client[i];
+    const int digit = (c >= '0' && c <= '9') ? c - '0' : (c >= 'a' && c <= 'f') ? c - 'a' + 10 : -1;
+    if (digit < 0) return std::nullopt;
+    address = address * 16 + static_cast<unsigned>(digit);
+  }
+  for (size_t i = 0; i < dash; ++i)
+    if (client[i] < '0' || client[i] > '9') return std::nullopt;
+  if (address > 0x7F) return std::nullopt;
+  return static_cast<uint16_t>(address);
+}
+
+std::vector<std::string> list_triggers(const Paths& paths) {
+  std::vector<std::string> out;
+  DIR* d = ::opendir(paths.sysfs_root.c_str());
+  if (d == nullptr) return out;
+  while (dirent* entry = ::readdir(d)) {
+    const std::string dir = entry->d_name;
+    if (dir.rfind("trigger", 0) != 0) continue;
+    auto name = read_text(paths.sysfs_root + "/" + dir + "/name");
+    if (name.ok()) out.push_back(name.value());
+  }
+  ::closedir(d);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+Status IioSensor::start_buffer(unsigned length_scans, const std::optional<std::string>& trigger, std::string* note) {
   std::string kind = spec(sensor_).kind;
   std::string se = root_ + "/" + dir_ + "/scan_elements/";
   std::vector<std::string> channels = {"in_" + kind + "_x", "in_" + kind + "_y", "in_" + kind + "_z"};
@@ -320,6 +361,32 @@ Status IioSensor::start_buffer(unsigned length_scans) {
     layout_.push_back({ch, static_cast<unsigned>(index), type.value(), 0});
   }
   scan_bytes_ = layout_scan(layout_);
+  const std::string current_trigger = attr("trigger/current_trigger");
+  if (::access(current_trigger.c_str(), F_OK) != 0) {
+    if (trigger)
+      return file_error(ErrorKind::InvalidArgument, current_trigger,
+                        "--iio-trigger given, but the device takes no trigger", ENOENT);
+    if (note) *note = name_ + " at " + dir_ + ": no trigger/current_trigger (the driver fills its buffer itself)";
+  } else if (trigger) {
+    IMULAB_TRY(write_text(current_trigger, *trigger));
+    if (note) *note = name_ + " at " + dir_ + ": trigger set to " + *trigger;
+  } else {
+    IMULAB_TRY_ASSIGN(const std::string set, read_text(current_trigger));
+    // The driver's own data-ready trigger: "<name>-dev<N>" (iio_trigger_alloc
+    // in the adxl345/itg3200/hmc5843 drivers' probe, N = the device's number).
+    const std::string own = name_ + "-dev" + dir_.substr(std::string("iio:device").size());
+    const auto triggers = list_triggers(paths_);
+    if (!set.empty()) {
+      if (note) *note = name_ + " at " + dir_ + ": trigger " + set + " (as set)";
+    } else if (std::find(triggers.begin(), triggers.end(), own) != triggers.end()) {
+      IMULAB_TRY(write_text(current_trigger, own));
+      if (note) *note = name_ + " at " + dir_ + ": trigger set to " + own + " (the device's own)";
+    } else if (note) {
+      *note = name_ + " at " + dir_ +
+              ": no trigger set and none of its own: its buffer stays empty until --iio-trigger NAME names one "
+              "(e.g. an hrtimer trigger made under /sys/kernel/config/iio/triggers)";
+    }
+  }
   if (::access(attr("current_timestamp_clock").c_str(), F_OK) == 0)
     IMULAB_TRY(write_text(attr("current_timestamp_clock"), "monotonic"));
   IMULAB_TRY(write_text(attr("buffer/length"), std::to_string(length_scans)));

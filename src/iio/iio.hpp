@@ -61,6 +61,13 @@ struct ScanElement {
 // (padded to the largest element).
 size_t layout_scan(std::vector<ScanElement>& elements);
 
+// The 7-bit I2C address of the device's parent client (sysfs
+// .../i2c-B/B-00AA/iio:deviceN), when the directory resolves to one.
+std::optional<uint16_t> i2c_address(const Paths& paths, const std::string& dir);
+
+// The trigger names under sysfs_root/triggerN/name.
+std::vector<std::string> list_triggers(const Paths& paths);
+
 // A device directory found by name.
 struct Found {
   std::string dir;      // "iio:device0"
@@ -97,9 +104,19 @@ class IioSensor {
   Result<devices::SensorSample> read_oneshot(Clock& clock);
 
   // Buffered: enables the three axes (and in_timestamp when offered),
-  // sets buffer/length, enables the buffer and opens <dev_root>/<dir>
-  // non-blocking.
-  Status start_buffer(unsigned length_scans);
+  // sets the trigger (below), buffer/length, enables the buffer and opens
+  // <dev_root>/<dir> non-blocking.
+  // Trigger: a driver that fills its buffer from a trigger (hmc5843's
+  // triggered buffer, itg3200's data-ready) fills nothing until
+  // trigger/current_trigger names one. `trigger` given: written there. Not
+  // given and current_trigger empty: the device's own trigger, the one
+  // named "<name>-dev<N>" (the kernel's iio_trigger_alloc convention for a
+  // driver's data-ready trigger) under sysfs_root/triggerM, when there is
+  // one. `note` (when not null) says what was done, or that no trigger is
+  // set. A device without trigger/current_trigger needs none (its own FIFO
+  // interrupt, e.g. the adxl345's).
+  Status start_buffer(unsigned length_scans, const std::optional<std::string>& trigger = std::nullopt,
+                      std::string* note = nullptr);
   // Reads every complete scan available (never blocks) into `out`; a scan
   // without a timestamp element is stamped on `clock`. A partial scan is
   // kept for the next call.

@@ -1,0 +1,165 @@
+// End-to-end: imulab record / run --bus iio on a constructed sysfs tree
+// whose device nodes hold the buffered scans of the emulated stick as the
+// i2c drivers read it (the truth): the recording must hold those samples
+// (raw counts and times exact, SI values to rounding), say in its header
+// that the kernel's drivers were the source, and go through the same
+// processing as any recording (replay prints what record --angles-out did).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "iio_test_tree.hpp"
+#include "record/reader.hpp"
+#include "run_command.hpp"
+
+using namespace imulab;
+using namespace imulab::iio::testing;
+using devices::SensorId;
+using imulab::testing::imulab_binary;
+using imulab::testing::run_command;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string extra(const record::Header& h, const std::string& key) {
+  for (const auto& [k, v] : h.extra)
+    if (k == key) return v;
+  return "<absent>";
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The three chips in the kernel's layout, scans in regular files standing in
+// for /dev/iio:deviceN, filled with `n` readings of the emulated stick.
+struct Filled {
+  Emulated em;
+  Tree tree;
+  std::vector<devices::VectorSample> accel, mag, gyro;
+  explicit Filled(int n) {
+    tree.device("iio:device0", "adxl345", "accel", em.accel_scale());
+    tree.device("iio:device1", "itg3200", "anglvel", em.gyro_scale());
+    tree.device("iio:device2", "hmc5883l", "magn", em.mag_scale_gauss());
+    put(tree.dev("iio:device1") / "sampling_frequency", "125");
+    put(tree.dev("iio:device2") / "sampling_frequency", "15");
+    // The itg3200 fills its buffer from its own data-ready trigger.
+    put(tree.dev("iio:device1") / "trigger/current_trigger", "");
+    put(fs::path(tree.paths.sysfs_root) / "trigger0/name", "itg3200-dev1");
+    std::vector<uint8_t> a, g, m;
+    for (int i = 0; i < n; ++i) {
+      auto r = em.next();
+      accel.push_back(*r.accel.sample);
+      mag.push_back(*r.mag.sample);
+      gyro.push_back(r.gyro.sample->gyro);
+      append_scan_le(a, accel.back().raw, accel.back().t.count());
+      append_scan_le(m, mag.back().raw, mag.back().t.count());
+      append_scan_le(g, gyro.back().raw, gyro.back().t.count());
+    }
+    append_file(tree.paths.dev_root + "/iio:device0", a.data(), a.size());
+    append_file(tree.paths.dev_root + "/iio:device1", g.data(), g.size());
+    append_file(tree.paths.dev_root + "/iio:device2", m.data(), m.size());
+  }
+  std::vector<std::string> args() const {
+    return {"--bus", "iio", "--iio-sysfs", tree.paths.sysfs_root, "--iio-dev", tree.paths.dev_root};
+  }
+};
+
+void expect_samples(const std::vector<record::SampleRecord>& got, const std::vector<devices::VectorSample>& truth,
+                    const char* what) {
+  ASSERT_EQ(got.size(), truth.size()) << what;
+  for (size_t i = 0; i < got.size(); ++i) {
+    SCOPED_TRACE(std::string(what) + " sample " + std::to_string(i));
+    EXPECT_EQ(got[i].sample.t, truth[i].t);  // the scan's kernel time stamp
+    expect_same(got[i].sample, truth[i]);
+  }
+}
+
+}  // namespace
+
+TEST(IioRecord, BufferedRecordingHoldsTheSamplesThatFilledTheDevicesAndReplaysThroughTheSameProcessing) {
+  Filled f(30);
+  const std::string out = f.tree.root.string() + "/iio.imrec";
+  const std::string live = f.tree.root.string() + "/live.jsonl";
+  std::vector<std::string> argv{imulab_binary(), "record", "-o", out, "--duration", "0.5", "--iio-buffered",
+                                "--angles-out", live, "--display", "0", "--declination", "1.5"};
+  for (const auto& a : f.args()) argv.push_back(a);
+  auto r = run_command(argv);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("trigger set to itg3200-dev1 (the device's own)"), std::string::npos) << r.err;
+  EXPECT_EQ(get(f.tree.dev("iio:device1") / "trigger/current_trigger"), "itg3200-dev1");
+  EXPECT_NE(r.err.find("accelerometer: 30 samples, 0 dropped, 0 errors"), std::string::npos) << r.err;
+  EXPECT_EQ(get(f.tree.dev("iio:device0") / "buffer/enable"), "0");  // stopped at the end
+
+  auto rec = record::RecordingReader::open(out);
+  ASSERT_TRUE(rec.ok());
+  EXPECT_TRUE(rec->recovery().complete()) << rec->recovery().to_string();
+  const record::Header& h = rec->header();
+  EXPECT_FALSE(h.emulated);
+  EXPECT_EQ(extra(h, "source"), "iio");
+  EXPECT_EQ(extra(h, "iio_mode"), "buffered");
+  ASSERT_EQ(h.chips.size(), 3u);
+  const record::ChipInfo* gyro = h.chip(SensorId::Gyro);
+  ASSERT_NE(gyro, nullptr);
+  EXPECT_EQ(gyro->part, "ITG-3200");
+  EXPECT_EQ(gyro->bus, "iio:" + f.tree.paths.sysfs_root + "/iio:device1");
+  EXPECT_EQ(gyro->output_rate_hz, 125.0);
+  EXPECT_NEAR(gyro->lsb_per_unit[0], 1.0 / f.em.gyro_scale(), 1e-9);
+  EXPECT_EQ(h.chip(SensorId::Mag)->part, "HMC5883L");
+  expect_samples(rec->samples(SensorId::Accel), f.accel, "accelerometer");
+  expect_samples(rec->samples(SensorId::Mag), f.mag, "magnetometer");
+  expect_samples(rec->samples(SensorId::Gyro), f.gyro, "gyroscope");
+
+  // The same downstream processing: replay of the file prints what the live run computed.
+  auto replay = run_command({imulab_binary(), "replay", out, "--json", "--display", "0", "--declination", "1.5"});
+  ASSERT_EQ(replay.exit_code, 0) << replay.err;
+  EXPECT_EQ(replay.out, slurp(live));
+  EXPECT_GT(std::count(replay.out.begin(), replay.out.end(), '\n'), 80);
+}
+
+TEST(IioRecord, RunShowsTheBufferedSamplesAndOneShotReadsEachChipAtItsRate) {
+  Filled f(10);
+  std::vector<std::string> argv{imulab_binary(), "run", "--duration", "0.3", "--iio-buffered", "--json", "--display",
+                                "0"};
+  for (const auto& a : f.args()) argv.push_back(a);
+  auto r = run_command(argv);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("gyroscope: 10 samples, 0 dropped, 0 errors"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 30);  // a line per sample
+
+  // One-shot: the _raw files read when due at each sampling_frequency.
+  Tree tree;
+  Emulated em;
+  tree.device("iio:device0", "adxl345", "accel", em.accel_scale());
+  tree.raw("iio:device0", "accel", {12, -34, 256});
+  const std::string out = tree.root.string() + "/oneshot.imrec";
+  auto o = run_command({imulab_binary(), "record", "-o", out, "--duration", "0.3", "--bus", "iio", "--iio-sysfs",
+                        tree.paths.sysfs_root, "--iio-dev", tree.paths.dev_root});
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  auto rec = record::RecordingReader::open(out);
+  ASSERT_TRUE(rec.ok());
+  EXPECT_EQ(extra(rec->header(), "iio_mode"), "one-shot");
+  const auto samples = rec->samples(SensorId::Accel);
+  // 100 Hz for 0.3 s: at most 31 reads; a loaded machine may miss some.
+  EXPECT_GE(samples.size(), 5u);
+  EXPECT_LE(samples.size(), 31u);
+  for (const auto& s : samples) {
+    EXPECT_EQ(s.sample.raw, (std::array<int16_t, 3>{12, -34, 256}));
+    EXPECT_NEAR(s.sample.value.z(), 256 * em.accel_scale(), 1e-12);
+  }
+
+  // The i2c loop's options are refused with iio, and the iio options without it.
+  auto thesis = run_command({imulab_binary(), "record", "-o", tree.root.string() + "/x.imrec", "--thesis-loop",
+                             "--bus", "iio", "--iio-sysfs", tree.paths.sysfs_root});
+  EXPECT_EQ(thesis.exit_code, 2) << thesis.err;
+  EXPECT_NE(thesis.err.find("--thesis-loop"), std::string::npos) << thesis.err;
+  auto stray = run_command({imulab_binary(), "run", "--bus", "sim", "--iio-buffered", "--duration", "1"});
+  EXPECT_EQ(stray.exit_code, 2) << stray.err;
+  EXPECT_NE(stray.err.find("--iio-buffered"), std::string::npos) << stray.err;
+}
