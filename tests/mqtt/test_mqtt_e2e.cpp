@@ -337,6 +337,46 @@ TEST(MqttEndToEnd, OrientationAndHealthArriveAsTheRunMadeThem) {
       << sub_err;
 }
 
+// imulab record --publish with --fusion, JSON payload: the orientation
+// stream is the fused orientation that the same record's --angles-out
+// writes at each gyroscope sample, number for number.
+TEST(MqttEndToEnd, RecordPublishesTheOrientationItsAnglesOutHolds) {
+  ASSERT_FALSE(mosquitto_binary().empty()) << "mosquitto is not installed: run scripts/install-deps";
+  Dir d("record_fusion");
+  const int port = free_port();
+  Broker broker(d.path, port);
+  ASSERT_TRUE(broker.start()) << slurp((d.path / "broker1.log").string());
+  const std::string url = "mqtt://127.0.0.1:" + std::to_string(port) + "/lab/stick4";
+  const std::string msgs = (d.path / "msgs.jsonl").string(), angles = (d.path / "angles.jsonl").string();
+  Child sub = spawn({imulab(), "record", "--subscribe", url, "-o", (d.path / "sub.imrec").string(), "--messages-out",
+                     msgs, "--duration", "60"},
+                    (d.path / "sub.out").string(), (d.path / "sub.err").string());
+  ASSERT_TRUE(wait_text(sub.err, "subscribed", 5s)) << slurp(sub.err);
+  std::this_thread::sleep_for(300ms);
+  Child pub = spawn({imulab(), "record", "--bus", "sim", "--seed", "3", "--duration", "3", "--turn", "x,30",
+                     "--fusion", "madgwick", "-o", (d.path / "rec.imrec").string(), "--angles-out", angles,
+                     "--display", "0", "--publish", url},
+                    (d.path / "pub.out").string(), (d.path / "pub.err").string());
+  ASSERT_EQ(wait_for(pub, 60s), 0) << slurp(pub.err);
+  ASSERT_EQ(wait_for(sub, 20s), 0) << slurp(sub.err) << slurp(pub.err);
+  std::vector<nlohmann::json> expected, got;
+  for (auto& j : json_lines(angles))
+    if (j["sensor"] == "gyroscope" && !j["fused"].is_null()) expected.push_back(j["fused"]);
+  for (auto& j : json_lines(msgs))
+    if (j["kind"] == "orientation") got.push_back(j["message"]);
+  ASSERT_GT(expected.size(), 300u);  // 3 s at 125 Hz
+  ASSERT_EQ(got.size(), expected.size()) << slurp(sub.err);
+  size_t differ = 0;
+  for (size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i]["filter"], "madgwick");
+    differ += got[i]["q_wxyz"] == expected[i]["q_wxyz"] && got[i]["roll_deg"] == expected[i]["roll_deg"] &&
+                      got[i]["heading_deg"] == expected[i]["heading_deg"]
+                  ? 0
+                  : 1;
+  }
+  EXPECT_EQ(differ, 0u);
+}
+
 // Real time, JSON payload, the broker stopped (SIGTERM: it saves its
 // persistence file) and restarted on the same port mid-stream: at QoS 1,
 // with the broker's persistence (Broker above) and the subscriber's
