@@ -239,6 +239,14 @@ Result<runtime::LoopSummary> run_loop(LoopInput& in, const LoopOptions& o, const
   if (o.fifo_priority) ec.realtime.fifo_priority = *o.fifo_priority;
   ec.realtime.lock_memory = o.lock_memory;
   ec.realtime.cpus = o.cpus;
+  // Said when applied: with --duration 0 (a service) the end summary may be days away.
+  size_t told_warnings = 0;
+  ec.on_realtime = [command, &o, &told_warnings](const runtime::RealtimeOutcome& r) {
+    for (const auto& w : r.warnings) std::fprintf(stderr, "imulab %s: %s\n", command, w.c_str());
+    told_warnings = r.warnings.size();
+    if (r.fifo) std::fprintf(stderr, "imulab %s: the loop runs SCHED_FIFO at priority %d\n", command, *o.fifo_priority);
+    if (r.memory_locked) std::fprintf(stderr, "imulab %s: memory locked (mlockall)\n", command);
+  };
   runtime::LiveLoopCounts live;
   if (stream != nullptr) {
     ec.live = &live;
@@ -269,7 +277,9 @@ Result<runtime::LoopSummary> run_loop(LoopInput& in, const LoopOptions& o, const
     if (stream != nullptr) stream->finish();
     return summary;
   }
-  for (const auto& w : summary->realtime.warnings) std::fprintf(stderr, "imulab %s: %s\n", command, w.c_str());
+  // The rest: what restoring the previous policy reported.
+  for (size_t i = told_warnings; i < summary->realtime.warnings.size(); ++i)
+    std::fprintf(stderr, "imulab %s: %s\n", command, summary->realtime.warnings[i].c_str());
   if (print_summary) std::fprintf(stderr, "%s", runtime::to_text(*summary).c_str());
   mqtt::RunTotals totals;
   totals.loop = {summary->cycles, summary->overruns, summary->skipped_periods};

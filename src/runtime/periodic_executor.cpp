@@ -54,6 +54,7 @@ Result<LoopSummary> PeriodicExecutor::run(PeriodicTask& task) {
     }
     realtime.emplace(std::move(applied).value());
     s.realtime = realtime->outcome();
+    if (config_.on_realtime) config_.on_realtime(s.realtime);
   }
 
   // --- the loop: nothing below allocates until it ends ---

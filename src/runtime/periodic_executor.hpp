@@ -101,6 +101,11 @@ struct ExecutorConfig {
   HistogramConfig lateness_histogram{Nanos(1'000), 10'000};
   HistogramConfig cost_histogram{Nanos(10'000), 10'000};
   LiveLoopCounts* live = nullptr;     // optional, updated after every cycle
+  // Called once, on the loop's thread, right after `realtime` was applied
+  // and before the first cycle, with what was granted: a program that runs
+  // until stopped (a service) can say so at the start rather than in the
+  // end summary. Not called when nothing was requested.
+  std::function<void(const RealtimeOutcome&)> on_realtime;
 };
 
 // Everything a run reports, plain data (text: to_text; JSON: to_json in

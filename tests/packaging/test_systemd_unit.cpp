@@ -188,6 +188,11 @@ TEST(SystemdUnit, ExecStartWithTheOptionsFilesValuesIsAcceptedByImulabRecord) {
   // About 1.5 s at 100 Hz after start-up.
   EXPECT_GT(rec->samples(imulab::record::SensorId::Accel).size(), 50u);
   EXPECT_NE(r.err.find("writing " + parts->front().path), std::string::npos) << r.err;
+  // What the real-time request got is in the journal at the start, not only at the stop.
+  auto fifo = r.err.find("the loop runs SCHED_FIFO at priority 80");
+  if (fifo == std::string::npos) fifo = r.err.find("SCHED_FIFO priority 80 not applied");
+  ASSERT_NE(fifo, std::string::npos) << r.err;
+  EXPECT_LT(fifo, r.err.find("wake-up lateness")) << r.err;
 }
 
 TEST(SystemdUnit, SystemdAnalyzeVerifyAcceptsTheUnit) {

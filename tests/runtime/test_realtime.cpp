@@ -187,6 +187,46 @@ TEST(Realtime, TheExecutorReportsTheWarningsAndRestoresBeforeFinalise) {
   EXPECT_NE(to_text(*r).find("warning: SCHED_FIFO priority 50 not applied"), std::string::npos);
 }
 
+// A service runs until stopped: what was granted is told before the first
+// cycle, not only in the end summary.
+TEST(Realtime, TheExecutorTellsTheOutcomeBeforeTheFirstCycle) {
+  FakeOs os;
+  os.lock_errno = ENOMEM;
+  VirtualClock clock;
+  ExecutorConfig cfg;
+  cfg.period = Nanos(1'000'000);
+  cfg.max_cycles = 2;
+  cfg.realtime = everything();
+  int calls = 0, cycles_before = -1;
+  int cycles = 0;
+  RealtimeOutcome told;
+  cfg.on_realtime = [&](const RealtimeOutcome& o) {
+    ++calls;
+    cycles_before = cycles;
+    told = o;
+  };
+  PeriodicExecutor ex(clock, cfg, &os);
+  FunctionTask task({}, [&](const CycleInfo&) {
+    ++cycles;
+    return CycleAction::Continue;
+  }, {});
+  auto r = ex.run(task);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(calls, 1);
+  EXPECT_EQ(cycles_before, 0);
+  EXPECT_TRUE(told.fifo);
+  EXPECT_FALSE(told.memory_locked);
+  ASSERT_EQ(told.warnings.size(), 1u);
+  EXPECT_NE(told.warnings[0].find("mlockall"), std::string::npos) << told.warnings[0];
+  EXPECT_EQ(told.warnings, r->realtime.warnings);  // the same lines the summary ends with
+
+  cfg.realtime = {};  // nothing asked: nothing told
+  calls = 0;
+  PeriodicExecutor plain(clock, cfg, &os);
+  ASSERT_TRUE(plain.run(task).ok());
+  EXPECT_EQ(calls, 0);
+}
+
 TEST(Realtime, OnThisMachineEachRequestIsGrantedOrWarnedAndThePolicyComesBack) {
   const int policy_before = sched_getscheduler(0);
   cpu_set_t cpus_before;
