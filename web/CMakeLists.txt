@@ -9,28 +9,36 @@ if(NOT IMULAB_ESBUILD OR NOT IMULAB_NODE)
 endif()
 set(IMULAB_WEB_OUT ${CMAKE_CURRENT_BINARY_DIR}/dist)
 
-# imulab_web_bundle(NAME) bundles web/src/NAME/NAME.ts (and everything it
-# imports, web/src/common included) into dist/NAME.js, one minified IIFE.
+# imulab_web_bundle(NAME [DIR D]) bundles web/src/D/NAME.ts (D defaults to
+# NAME; and everything it imports, web/src/common included) into
+# dist/NAME.js, one minified IIFE.
 function(imulab_web_bundle name)
-  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${IMULAB_WEB_DIR}/src/${name}/*.ts ${IMULAB_WEB_DIR}/src/common/*.ts)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "DIR" "")
+  if(NOT arg_DIR)
+    set(arg_DIR ${name})
+  endif()
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${IMULAB_WEB_DIR}/src/${arg_DIR}/*.ts ${IMULAB_WEB_DIR}/src/common/*.ts)
   add_custom_command(
     OUTPUT ${IMULAB_WEB_OUT}/${name}.js
-    COMMAND ${IMULAB_ESBUILD} ${IMULAB_WEB_DIR}/src/${name}/${name}.ts --bundle --minify --format=iife
+    COMMAND ${IMULAB_ESBUILD} ${IMULAB_WEB_DIR}/src/${arg_DIR}/${name}.ts --bundle --minify --format=iife
             --target=es2020 --log-level=warning --outfile=${IMULAB_WEB_OUT}/${name}.js
     DEPENDS ${sources} ${IMULAB_WEB_DIR}/package-lock.json
     WORKING_DIRECTORY ${IMULAB_WEB_DIR}
-    COMMENT "esbuild web/src/${name} -> ${name}.js"
+    COMMENT "esbuild web/src/${arg_DIR}/${name}.ts -> ${name}.js"
     VERBATIM)
 endfunction()
 
 imulab_web_bundle(report)
 imulab_web_bundle(serve)
+# The worker that renders serve's board (web/src/serve/board_worker.ts).
+imulab_web_bundle(board_worker DIR serve)
 
 # Every asset the program can serve or inline, as NAME|FILE (the MIME type
 # follows from the name's extension: src/web/assets.cpp).
 set(IMULAB_WEB_ASSETS
   "report.js|${IMULAB_WEB_OUT}/report.js"
   "serve.js|${IMULAB_WEB_OUT}/serve.js"
+  "board_worker.js|${IMULAB_WEB_OUT}/board_worker.js"
   "uPlot.min.css|${IMULAB_WEB_DIR}/node_modules/uplot/dist/uPlot.min.css"
 )
 file(GLOB static_files CONFIGURE_DEPENDS ${IMULAB_WEB_DIR}/static/*)
@@ -64,7 +72,7 @@ set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/embedded_assets.cpp PROP
 add_library(imulab_web_assets STATIC ${CMAKE_CURRENT_BINARY_DIR}/embedded_assets.cpp ${PROJECT_SOURCE_DIR}/src/web/assets.cpp)
 target_include_directories(imulab_web_assets PUBLIC ${PROJECT_SOURCE_DIR}/src)
 # Bundled JS is generated in this directory, so the dependency is by file.
-add_custom_target(imulab_web_bundles DEPENDS ${IMULAB_WEB_OUT}/report.js ${IMULAB_WEB_OUT}/serve.js)
+add_custom_target(imulab_web_bundles DEPENDS ${IMULAB_WEB_OUT}/report.js ${IMULAB_WEB_OUT}/serve.js ${IMULAB_WEB_OUT}/board_worker.js)
 add_dependencies(imulab_web_assets imulab_web_bundles)
 
 # For the browser tests (tests/web): where playwright-core lives.

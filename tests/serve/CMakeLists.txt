@@ -12,3 +12,7 @@ foreach(t serve_page serve_replay serve_calibrated serve_latency)
   set_tests_properties(serve.e2e.${t} PROPERTIES LABELS "e2e;browser" TIMEOUT 120
                        ENVIRONMENT "IMULAB_WEB_NODE_MODULES=${IMULAB_WEB_NODE_MODULES}")
 endforeach()
+
+# The page's latency recorder on injected times, in node (web/src/serve/latency.ts).
+add_test(NAME serve.latency_recorder COMMAND ${IMULAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/latency_recorder.mjs)
+set_tests_properties(serve.latency_recorder PROPERTIES LABELS unit ENVIRONMENT "IMULAB_WEB_NODE_MODULES=${IMULAB_WEB_NODE_MODULES}")

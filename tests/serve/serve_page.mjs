@@ -39,7 +39,12 @@ try {
   // the emulated site; seen: 3 µT from 8 points): checked only to be there.
   check(s1.radius > 0 && s1.radius < 80, `sphere radius ${s1.radius} µT`);
 
-  // The 3D view: drawn, and turning with the fused orientation.
+  // The 3D view: drawn, and turning with the fused orientation. Chromium
+  // hands the canvas to a worker (board_worker.js): the pixels read here are
+  // the worker's frames, shown by the page's placeholder canvas.
+  const renderer = () => page.evaluate(() => ({ where: document.querySelector("#board").dataset.renderer, renders: window.imulabServe.view.renders }));
+  const r1 = await renderer();
+  check(r1.where === "worker", `the board is drawn on the ${r1.where} thread, not in its worker`);
   const q1 = await page.evaluate(() => window.imulabServe.state.lastQuaternion);
   const p1 = await boardPixels(page);
   check(p1.nonBackground > 0.03, `3D canvas nearly blank: ${(p1.nonBackground * 100).toFixed(1)} % not background`);
@@ -50,6 +55,9 @@ try {
   check(turned > 10, `the fused orientation turned only ${turned.toFixed(1)}° in 2.5 s (the tumble turns ~30°)`);
   const changed = gridDifference(p1, p2);
   check(changed > 0.01, `the 3D canvas did not change as the board turned (${(changed * 100).toFixed(2)} % of samples)`);
+  // Rendered as the frames came (50 a second): at least 5 renders a second even on a loaded machine.
+  const r2 = await renderer();
+  check(r2.renders - r1.renders >= 12, `the board was rendered ${r2.renders - r1.renders} times in 2.5 s`);
 
   // Charts: drawn and moving.
   for (const id of ["chart-accel", "chart-gyro", "chart-mag", "chart-angles"])

@@ -5,7 +5,10 @@
 import * as THREE from "three";
 import uPlot from "uplot";
 import { MagSphereView, coverageCell, kCells } from "./mag_sphere";
-import { ThreeView, label } from "./three_view";
+import { ThreeView, hostSize } from "./three_view";
+import { buildBoardScene, kBoardScene, threeQuaternion } from "./board_scene";
+import type { ToBoardWorker, FromBoardWorker } from "./board_protocol";
+import { LatencyRecorder, wallNowS } from "./latency";
 
 // ---- the messages (src/serve/PROTOCOL.md) --------------------------------
 type V3 = [number, number, number];
@@ -49,70 +52,82 @@ const fmt = (v: number | null | undefined, digits = 1): string => (v === null ||
 const deg = 180 / Math.PI;
 
 // ---- the board in 3D -------------------------------------------------------
-// Frames. The stream's quaternion q rotates board → ENU (x east, y north,
-// z up), scalar first. three.js is x right, y up, z towards the viewer; we
-// map ENU into it with the proper rotation M: (e, n, u) → (e, u, −n), so
-// east is right, up is up, north goes into the screen. A vector then maps as
-// v₃ = M·R·v_board. The board's mesh is built with its own axes mapped by
-// the same M (board x → three x, board y → three −z, board z → three y), so
-// the object's rotation is M·R·Mᵀ, whose quaternion is (w, x, z, −y) of q:
-// conjugating by M moves the vector part as M moves any vector.
-function threeQuaternion(q: [number, number, number, number]): THREE.Quaternion {
-  const [w, x, y, z] = q;
-  return new THREE.Quaternion(x, z, -y, w).normalize();  // three.js takes (x, y, z, w)
-}
-const boardAxis = (v: V3): THREE.Vector3 => new THREE.Vector3(v[0], v[2], -v[1]);  // M applied to board axes
-
+// Rendered in a worker (board_worker.ts) where the browser can hand a canvas
+// to one (transferControlToOffscreen: Chromium 69+, Firefox 105+, Safari
+// 17+): the page's main thread then never waits for the board's WebGL
+// frames, and the WebSocket's messages do not queue behind them (the
+// measured reason the latency goal was missed: src/serve/README.md). Where
+// it cannot, or the worker fails (no WebGL in workers), on the main thread.
+// The page's address ending in `#board=main` draws it on the main thread
+// anyway (to compare: bench_serve_browser --board main).
+// `onRendered(seq, wallS)`: the board was drawn with the orientation of
+// frame `seq` at wall time `wallS` (the latency's "drawn").
 class BoardView {
-  private view: ThreeView;
-  readonly board = new THREE.Group();
+  where: "worker" | "main" = "main";
+  renders = 0;
+  private worker: Worker | null = null;
+  private main: { view: ThreeView; board: THREE.Group } | null = null;
+  private seq = -1;
+  private last: [number, number, number, number] | null = null;  // for a late switch to the main thread
 
-  constructor(host: HTMLElement) {
-    this.view = new ThreeView(host, { background: 0xeef1f4, fov: 40, near: 0.1, far: 100 });
-    const scene = this.view.scene, camera = this.view.camera;
-    camera.position.set(2.6, 2.2, 3.4);  // from the south-east, above
-    camera.lookAt(0, 0, 0);
-    scene.add(new THREE.AmbientLight(0xffffff, 0.6));
-    const sun = new THREE.DirectionalLight(0xffffff, 1.6);
-    sun.position.set(3, 6, 4);
-    scene.add(sun);
-    const grid = new THREE.GridHelper(4, 8, 0x9aa4ae, 0xc8ced4);
-    grid.position.y = -0.9;
-    scene.add(grid);
-    const north = label("N", "#555", 48, 0.35);
-    north.position.set(0, -0.85, -2.1);  // ENU north → three −z
-    scene.add(north);
-
-    // The SEN-10724 is a 35 × 10 mm red board with the three chips in a row
-    // along x; drawn 3.5 × 1 units, 0.1 thick.
-    const pcb = new THREE.Mesh(new THREE.BoxGeometry(3.5, 0.1, 1.0), new THREE.MeshStandardMaterial({ color: 0xc0262d, roughness: 0.7 }));
-    this.board.add(pcb);
-    const chip = new THREE.MeshStandardMaterial({ color: 0x222222, roughness: 0.5 });
-    for (const x of [-1.1, 0, 1.1]) {
-      const c = new THREE.Mesh(new THREE.BoxGeometry(0.45, 0.08, 0.45), chip);
-      c.position.set(x, 0.09, 0);
-      this.board.add(c);
+  constructor(private host: HTMLElement, private onRendered: (seq: number, wallS: number) => void) {
+    const canvas = document.createElement("canvas");
+    const forceMain = new URLSearchParams(location.hash.slice(1)).get("board") === "main";
+    if (!forceMain && typeof Worker !== "undefined" && typeof canvas.transferControlToOffscreen === "function") {
+      try { this.startWorker(canvas); return; } catch (err) { this.worker = null; console.warn(`board: no worker (${String(err)}); drawn on the main thread`); }
     }
-    // The silkscreen's axis arrows, from the board's centre.
-    const axes: [V3, number, string, string][] = [
-      [[1, 0, 0], 0xdd2222, "#dd2222", "x"], [[0, 1, 0], 0x11aa11, "#11aa11", "y"], [[0, 0, 1], 0x2233dd, "#2233dd", "z"]];
-    for (const [v, color, css, name] of axes) {
-      const dir = boardAxis(v);
-      const length = name === "x" ? 2.3 : 1.3;
-      this.board.add(new THREE.ArrowHelper(dir, new THREE.Vector3(0, 0.06, 0), length, color, 0.22, 0.12));
-      const l = label(name, css, 48, 0.35);
-      l.position.copy(dir.clone().multiplyScalar(length + 0.2)).add(new THREE.Vector3(0, 0.06, 0));
-      this.board.add(l);
-    }
-    scene.add(this.board);
+    this.startMain();
   }
 
-  setOrientation(q: [number, number, number, number]): void {
-    this.board.quaternion.copy(threeQuaternion(q));
-    this.view.invalidate();
+  private startWorker(canvas: HTMLCanvasElement): void {
+    canvas.style.width = "100%"; canvas.style.height = "100%"; canvas.style.display = "block";
+    this.host.appendChild(canvas);
+    const offscreen = canvas.transferControlToOffscreen();
+    const worker = new Worker("board_worker.js");
+    this.worker = worker;
+    this.where = "worker";
+    this.host.dataset.renderer = this.where;  // for the tests
+    const post = (m: ToBoardWorker, transfer: Transferable[] = []) => worker.postMessage(m, transfer);
+    const [w, h] = hostSize(this.host);
+    post({ type: "init", canvas: offscreen, widthPx: w, heightPx: h, pixelRatio: window.devicePixelRatio || 1 }, [offscreen]);
+    new ResizeObserver(() => {
+      const [w, h] = hostSize(this.host);
+      post({ type: "size", widthPx: w, heightPx: h, pixelRatio: window.devicePixelRatio || 1 });
+    }).observe(this.host);
+    const fail = (why: string) => {
+      if (this.worker !== worker) return;
+      console.warn(`board: the worker failed (${why}); drawn on the main thread`);
+      worker.terminate();
+      this.worker = null;
+      canvas.remove();  // its control went to the worker: a new canvas for the main thread
+      this.startMain();
+    };
+    worker.onmessage = (e: MessageEvent<FromBoardWorker>) => {
+      const m = e.data;
+      if (m.type === "rendered") { this.renders = m.renders; this.onRendered(m.seq, m.wallS); }
+      else fail(m.message);
+    };
+    worker.onerror = (e: ErrorEvent) => { e.preventDefault(); fail(e.message || "error event"); };
   }
 
-  get canvas(): HTMLCanvasElement { return this.view.canvas; }
+  private startMain(): void {
+    this.where = "main";
+    this.host.dataset.renderer = this.where;
+    const view = new ThreeView(this.host, kBoardScene);
+    const board = buildBoardScene(view);
+    view.onRender = () => { this.renders++; this.onRendered(this.seq, wallNowS()); };
+    this.main = { view, board };
+    if (this.last) this.setOrientation(this.last, this.seq);
+  }
+
+  setOrientation(q: [number, number, number, number], seq: number): void {
+    this.last = q;
+    this.seq = seq;
+    if (this.worker) this.worker.postMessage({ type: "orientation", seq, q } satisfies ToBoardWorker);
+    else if (this.main) { this.main.board.quaternion.copy(threeQuaternion(q)); this.main.view.invalidate(); }
+  }
+
+  get canvas(): HTMLCanvasElement { return this.host.querySelector("canvas") as HTMLCanvasElement; }
 }
 
 // Roll, pitch, heading of the fused orientation in the README's convention
@@ -336,74 +351,6 @@ function healthTable(table: HTMLTableElement, h: Health): void {
   table.innerHTML = rows.join("");
 }
 
-// ---- sample-to-browser latency (issue 7; bench/bench_serve_browser.mjs) ------------
-// The server stamps every sample with its acquisition clock (CLOCK_MONOTONIC
-// since the stick started) and says in `hello` how that clock maps to
-// CLOCK_REALTIME (realtime_offset_s, PROTOCOL.md). On the same machine the
-// browser's performance.timeOrigin (the wall clock when the page started) +
-// performance.now() (monotonic since) is that wall clock, so a sample's
-// latency is the browser's time minus t_s + offset. Measured per
-// accelerometer and gyroscope sample at two points: when its frame's message
-// event starts (before the JSON parse), and at the end of the next
-// requestAnimationFrame callback that drew (the board's WebGL and the charts'
-// draw calls issued; the compositor's presentation, up to a vsync later, is
-// not seen by a page). A fixed ring: nothing grows, a few operations a sample.
-const wallNowS = (): number => (performance.timeOrigin + performance.now()) / 1000;
-const kLatencyCapacity = 1 << 15;  // 5 min of the 100 Hz accelerometer and 125 Hz gyroscope
-const kSensorCodes = { accel: 0, gyro: 1 } as const;
-
-class LatencyRecorder {
-  offsetS: number | null = null;
-  private sensor = new Uint8Array(kLatencyCapacity);
-  private arrivalMs = new Float64Array(kLatencyCapacity);
-  private arrivalWallS = new Float64Array(kLatencyCapacity);
-  private drawMs = new Float64Array(kLatencyCapacity);
-  private head = 0;     // next slot
-  private count = 0;    // filled slots
-  private undrawn = 0;  // the newest `undrawn` slots wait for a drawn frame
-
-  onFrame(arrivalWallS: number, f: Frame): void {
-    if (this.offsetS === null) return;  // a replay or an old server: no mapping
-    for (const s of f.accel) this.push(kSensorCodes.accel, arrivalWallS, s[0]);
-    for (const s of f.gyro) this.push(kSensorCodes.gyro, arrivalWallS, s[0]);
-  }
-
-  private push(sensor: number, arrivalWallS: number, tS: number): void {
-    const i = this.head;
-    this.sensor[i] = sensor;
-    this.arrivalWallS[i] = arrivalWallS;
-    this.arrivalMs[i] = (arrivalWallS - (tS + (this.offsetS as number))) * 1000;
-    this.drawMs[i] = NaN;
-    this.head = (i + 1) % kLatencyCapacity;
-    this.count = Math.min(this.count + 1, kLatencyCapacity);
-    this.undrawn = Math.min(this.undrawn + 1, kLatencyCapacity);
-  }
-
-  drawn(wallS: number): void {
-    for (let k = 1; k <= this.undrawn; k++) {
-      const i = (this.head - k + kLatencyCapacity) % kLatencyCapacity;
-      this.drawMs[i] = this.arrivalMs[i] + (wallS - this.arrivalWallS[i]) * 1000;
-    }
-    this.undrawn = 0;
-  }
-
-  clear(): void { this.head = 0; this.count = 0; this.undrawn = 0; }
-
-  // Oldest first, per sensor: latency at arrival and at draw (null: not drawn yet), ms.
-  snapshot(): { offset_s: number | null; accel: { arrival_ms: number[]; draw_ms: (number | null)[] }; gyro: { arrival_ms: number[]; draw_ms: (number | null)[] } } {
-    const out = { offset_s: this.offsetS, accel: { arrival_ms: [] as number[], draw_ms: [] as (number | null)[] },
-                  gyro: { arrival_ms: [] as number[], draw_ms: [] as (number | null)[] } };
-    const first = this.count < kLatencyCapacity ? 0 : this.head;
-    for (let k = 0; k < this.count; k++) {
-      const i = (first + k) % kLatencyCapacity;
-      const o = this.sensor[i] === kSensorCodes.accel ? out.accel : out.gyro;
-      o.arrival_ms.push(this.arrivalMs[i]);
-      o.draw_ms.push(isNaN(this.drawMs[i]) ? null : this.drawMs[i]);
-    }
-    return out;
-  }
-}
-
 // ---- the page ---------------------------------------------------------------------
 const state = {
   frames: 0, healths: 0, lastSeq: 0, animationFrames: 0, paused: false, windowS: 10, hello: null as Hello | null,
@@ -411,7 +358,8 @@ const state = {
 };
 
 function main(): void {
-  const view = new BoardView(el("board"));
+  const latency = new LatencyRecorder();
+  const view = new BoardView(el("board"), (seq, wallS) => latency.boardDrawn(seq, wallS));
   const colors = ["#d22", "#1a1", "#23d"];
   const charts = {
     accel: new Strip(el("chart-accel"), "acceleration", "m/s²", ["x", "y", "z"], colors),
@@ -423,7 +371,6 @@ function main(): void {
   const mag = new MagView(el<HTMLCanvasElement>("magplot"), el("magsphere"), el("mag-note"), () => state.hello?.calibrated ?? false);
   el<HTMLButtonElement>("mag-reset").onclick = () => mag.reset();
   const status = el("status");
-  const latency = new LatencyRecorder();
   // ping → pong waiters, by id (clockCheck below).
   const pongWaiters = new Map<number, (p: Pong, receivedWallS: number) => void>();
   let lastMessageWallS = 0;
@@ -453,7 +400,7 @@ function main(): void {
     let euler: [number, number, number] | null = null;
     if (f.fused) {
       state.lastQuaternion = f.fused.q;
-      view.setOrientation(f.fused.q);
+      view.setOrientation(f.fused.q, f.seq);
       euler = eulerFromQuaternion(f.fused.q);
     }
     if (f.t_s !== null && a) {
@@ -518,7 +465,7 @@ function main(): void {
   const draw = () => {
     for (const c of Object.values(charts)) c.trim(state.windowS * (state.paused ? 3 : 1));
     if (!state.paused) { for (const c of Object.values(charts)) c.draw(); mag.draw(); }
-    // The board view's callback was requested first, so it has drawn this display frame already.
+    // The charts' draw calls of this display frame are issued (the board's render is stamped by BoardView).
     latency.drawn(wallNowS());
     state.animationFrames++;  // the display frames the page got (bench_serve_browser prints their rate)
     requestAnimationFrame(draw);

@@ -1,38 +1,73 @@
-// The one three.js canvas set-up of `imulab serve`'s page (issue 7), shared
-// by the board view (serve.ts) and the magnetometer sphere (mag_sphere.ts):
-// a WebGL renderer in a host element, kept at the host's size, and a render
-// loop on requestAnimationFrame that draws only when something changed
-// (invalidate()), at most once per `minFrameIntervalMs`.
+// The three.js canvas set-up of `imulab serve`'s page (issue 7), shared by
+// the board view (serve.ts on the page, board_worker.ts in a worker) and the
+// magnetometer sphere (mag_sphere.ts): one WebGL renderer and its scene and
+// camera (SceneRenderer, which runs on the page's main thread or in a
+// worker), and on the main thread a view kept at its host element's size
+// with a render loop on requestAnimationFrame that draws only when
+// something changed (invalidate()), at most once per `minFrameIntervalMs`.
 import * as THREE from "three";
 
-export interface ThreeViewOptions {
+export interface SceneOptions {
   background: number;          // the scene's clear colour (the browser tests compare pixels to it)
   fov: number;                 // the camera's vertical field of view, degrees
   near: number;
   far: number;
+}
+
+export interface ThreeViewOptions extends SceneOptions {
   minFrameIntervalMs?: number; // 0 (default): every display frame that has a change
 }
 
-export class ThreeView {
+// The renderer, scene and camera, on a canvas of the page or an
+// OffscreenCanvas a worker got from transferControlToOffscreen().
+export class SceneRenderer {
   readonly renderer: THREE.WebGLRenderer;
   readonly scene = new THREE.Scene();
   readonly camera: THREE.PerspectiveCamera;
-  private dirty = true;
-  private lastRender = -Infinity;
 
-  constructor(private host: HTMLElement, o: ThreeViewOptions) {
-    // preserveDrawingBuffer: the browser tests read the pixels back.
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    this.renderer.setPixelRatio(window.devicePixelRatio || 1);
-    host.appendChild(this.renderer.domElement);
+  constructor(o: SceneOptions, canvas?: OffscreenCanvas) {
+    // preserveDrawingBuffer: the browser tests read the pixels back (from a
+    // worker's canvas too: the page's placeholder shows its last frame).
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true, ...(canvas ? { canvas } : {}) });
     this.scene.background = new THREE.Color(o.background);
     this.camera = new THREE.PerspectiveCamera(o.fov, 1, o.near, o.far);
+  }
+
+  // The drawing buffer `widthPx` × `heightPx` CSS pixels at `pixelRatio`
+  // device pixels each. The element's CSS size is not touched (an
+  // OffscreenCanvas has none; the page sizes its canvas by style).
+  setSize(widthPx: number, heightPx: number, pixelRatio: number): void {
+    this.renderer.setPixelRatio(pixelRatio);
+    this.renderer.setSize(widthPx, heightPx, false);
+    this.camera.aspect = widthPx / heightPx;
+    this.camera.updateProjectionMatrix();
+  }
+
+  render(): void { this.renderer.render(this.scene, this.camera); }
+}
+
+// A host element's size in CSS pixels, at least 100 × 100.
+export const hostSize = (host: HTMLElement): [number, number] => [Math.max(host.clientWidth, 100), Math.max(host.clientHeight, 100)];
+
+// A canvas rendered on the main thread: kept at its host's size, drawn on
+// requestAnimationFrame when invalidated.
+export class ThreeView extends SceneRenderer {
+  private dirty = true;
+  private lastRender = -Infinity;
+  onRender: (() => void) | null = null;  // after each render
+
+  constructor(private host: HTMLElement, o: ThreeViewOptions) {
+    super(o);
+    const c = this.renderer.domElement;
+    c.style.width = "100%"; c.style.height = "100%"; c.style.display = "block";
+    host.appendChild(c);
     new ResizeObserver(() => this.resize()).observe(host);
     this.resize();
     const interval = o.minFrameIntervalMs ?? 0;
     const loop = (now: number) => {
       if (this.dirty && now - this.lastRender >= interval) {
-        this.renderer.render(this.scene, this.camera);
+        this.render();
+        this.onRender?.();
         this.dirty = false;
         this.lastRender = now;
       }
@@ -47,20 +82,18 @@ export class ThreeView {
   get canvas(): HTMLCanvasElement { return this.renderer.domElement; }
 
   private resize(): void {
-    const w = Math.max(this.host.clientWidth, 100), h = Math.max(this.host.clientHeight, 100);
-    this.renderer.setSize(w, h);
-    this.camera.aspect = w / h;
-    this.camera.updateProjectionMatrix();
+    const [w, h] = hostSize(this.host);
+    this.setSize(w, h, window.devicePixelRatio || 1);
     this.dirty = true;
   }
 }
 
 // A text label that always faces the camera: `fontPx` on a 64 px canvas,
-// `size` scene units across.
+// `size` scene units across. An OffscreenCanvas where there is no document
+// (in a worker).
 export function label(text: string, color: string, fontPx: number, size: number): THREE.Sprite {
-  const c = document.createElement("canvas");
-  c.width = 64; c.height = 64;
-  const g = c.getContext("2d");
+  const c = typeof document !== "undefined" ? Object.assign(document.createElement("canvas"), { width: 64, height: 64 }) : new OffscreenCanvas(64, 64);
+  const g = c.getContext("2d") as CanvasRenderingContext2D | OffscreenCanvasRenderingContext2D | null;
   if (g) { g.fillStyle = color; g.font = `bold ${fontPx}px sans-serif`; g.textAlign = "center"; g.textBaseline = "middle"; g.fillText(text, 32, 34); }
   const s = new THREE.Sprite(new THREE.SpriteMaterial({ map: new THREE.CanvasTexture(c), depthTest: false }));
   s.scale.set(size, size, size);
