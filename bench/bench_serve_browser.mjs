@@ -13,7 +13,7 @@
 // frame (web/src/serve/serve.ts, LatencyRecorder). The mapping is checked
 // in the same run against ping round trips (agreement within half the best
 // round trip + the browser's 0.1 ms timer coarsening).
-//   node bench_serve_browser.mjs IMULAB BENCH_SERVE_LATENCY [--seconds 20] [--warmup 3] [--board worker|main]
+//   node bench_serve_browser.mjs IMULAB BENCH_SERVE_LATENCY [--seconds 20] [--warmup 3] [--views worker|main] [--share S]
 // (IMULAB_WEB_NODE_MODULES=web/node_modules; `ninja bench_serve_browser` sets it.)
 import { spawn } from "node:child_process";
 import { launchChromium } from "../tests/web/chromium.mjs";
@@ -24,11 +24,13 @@ const [imulab, cppClient] = args;
 const option = (name, fallback) => { const i = args.indexOf(name); return i >= 0 ? Number(args[i + 1]) : fallback; };
 const seconds = option("--seconds", 20);
 const warmup = option("--warmup", 3);
-// --board main: the page draws its board on the main thread (its fallback where a
-// browser cannot render in a worker), to compare with the worker in one sitting.
-const boardOnMain = args.includes("--board") && args[args.indexOf("--board") + 1] === "main";
+// --views main: the page draws its 3D views on the main thread (its fallback
+// where a browser cannot render in a worker); --share S: the render governor's
+// share (web/src/serve/render_governor.ts; 1: renders back to back). To compare in one sitting.
+const text = (name) => { const i = args.indexOf(name); return i >= 0 ? args[i + 1] : null; };
+const fragment = [text("--views") ? `views=${text("--views")}` : null, text("--share") ? `share=${text("--share")}` : null].filter(Boolean).join("&");
 if (!imulab || !cppClient || !(seconds > 0)) {
-  console.error("usage: node bench_serve_browser.mjs IMULAB BENCH_SERVE_LATENCY [--seconds 20] [--warmup 3] [--board worker|main]");
+  console.error("usage: node bench_serve_browser.mjs IMULAB BENCH_SERVE_LATENCY [--seconds 20] [--warmup 3] [--views worker|main] [--share S]");
   process.exit(2);
 }
 
@@ -58,7 +60,7 @@ try {
   const url = await serve.url;
   const port = Number(new URL(url).port);
   const page = await openPage(browser, url, failures);
-  await page.goto(boardOnMain ? `${url}#board=main` : url, { waitUntil: "load" });
+  await page.goto(fragment ? `${url}#${fragment}` : url, { waitUntil: "load" });
   await page.waitForFunction(() => window.imulabServe && window.imulabServe.state.frames > 10, null, { timeout: 20000 });
   await sleep(warmup * 1000);  // the page's first frames (three.js shader compiles, uPlot set-up) are not the steady state
   // Where the page's time goes: Chromium's own counters of its main thread
@@ -74,14 +76,16 @@ try {
   await sleep(seconds * 1000);
   const m1 = await metrics();
   const a1 = await page.evaluate(() => window.imulabServe.state.animationFrames);
-  const board1 = await page.evaluate(() => ({ renders: window.imulabServe.view.renders, where: window.imulabServe.view.where }));
+  const board1 = await page.evaluate(() => ({ renders: window.imulabServe.view.renders, where: window.imulabServe.view.where,
+                                              costMs: window.imulabServe.view.costMs, sphereCostMs: window.imulabServe.mag.sphere.costMs,
+                                              sphereWhere: window.imulabServe.mag.sphere.where }));
   const browserLatency = await page.evaluate(() => window.imulabServe.latency());
   const clock = await page.evaluate(() => window.imulabServe.clockCheck(50));
   const frames = await page.evaluate(() => window.imulabServe.state.frames);
   const busy = (name) => (m1[name] - m0[name]) / (m1.Timestamp - m0.Timestamp);
   result = { browser: browserLatency, clock, cpp: await cpp, frames,
              fps: (a1 - a0) / (m1.Timestamp - m0.Timestamp),
-             board: { where: board1.where, rate: (board1.renders - board0) / (m1.Timestamp - m0.Timestamp) },
+             board: { ...board1, rate: (board1.renders - board0) / (m1.Timestamp - m0.Timestamp) },
              mainThread: { task: busy("TaskDuration"), script: busy("ScriptDuration"), layout: busy("LayoutDuration") + busy("RecalcStyleDuration") } };
 } finally {
   await close();
@@ -115,7 +119,11 @@ for (const [sensor, rate] of [["accel", "accelerometer 100 Hz"], ["gyro", "gyros
               `p99 ${(arrival.p99_ms / base.p99_ms).toFixed(2)} (draw ${(draw.p99_ms / base.p99_ms).toFixed(2)})`);
 }
 const mt = result.mainThread;
-console.log(`  board: ${result.board.rate.toFixed(1)} renders a second, ${result.board.where === "worker" ? "in its worker (OffscreenCanvas)" : "on the main thread"}`);
+const where = (w) => (w === "worker" ? "in its worker (OffscreenCanvas)" : "on the main thread");
+const cost = (c) => (c === null ? "–" : c.toFixed(1));
+console.log(`  board: ${result.board.rate.toFixed(1)} renders a second, ${where(result.board.where)}, mean render cost ${cost(result.board.costMs)} ms; ` +
+            `sphere ${where(result.board.sphereWhere)}, ${cost(result.board.sphereCostMs)} ms (the governor's measure)` +
+            (fragment ? `; page #${fragment}` : ""));
 console.log(`  page: ${result.fps.toFixed(1)} animation frames a second; its main thread busy ${(mt.task * 100).toFixed(0)} % of the time (script ${(mt.script * 100).toFixed(0)} %, ` +
             `style and layout ${(mt.layout * 100).toFixed(0)} %; Chromium's Performance.getMetrics)`);
 console.log(`  machine load average at the end: ${(await import("node:os")).loadavg()[0].toFixed(1)} (${(await import("node:os")).cpus().length} CPUs)`);

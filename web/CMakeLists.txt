@@ -30,15 +30,15 @@ endfunction()
 
 imulab_web_bundle(report)
 imulab_web_bundle(serve)
-# The worker that renders serve's board (web/src/serve/board_worker.ts).
-imulab_web_bundle(board_worker DIR serve)
+# The workers that render serve's 3D views (web/src/serve/view_worker.ts).
+imulab_web_bundle(view_worker DIR serve)
 
 # Every asset the program can serve or inline, as NAME|FILE (the MIME type
 # follows from the name's extension: src/web/assets.cpp).
 set(IMULAB_WEB_ASSETS
   "report.js|${IMULAB_WEB_OUT}/report.js"
   "serve.js|${IMULAB_WEB_OUT}/serve.js"
-  "board_worker.js|${IMULAB_WEB_OUT}/board_worker.js"
+  "view_worker.js|${IMULAB_WEB_OUT}/view_worker.js"
   "uPlot.min.css|${IMULAB_WEB_DIR}/node_modules/uplot/dist/uPlot.min.css"
 )
 file(GLOB static_files CONFIGURE_DEPENDS ${IMULAB_WEB_DIR}/static/*)
@@ -72,7 +72,7 @@ set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/embedded_assets.cpp PROP
 add_library(imulab_web_assets STATIC ${CMAKE_CURRENT_BINARY_DIR}/embedded_assets.cpp ${PROJECT_SOURCE_DIR}/src/web/assets.cpp)
 target_include_directories(imulab_web_assets PUBLIC ${PROJECT_SOURCE_DIR}/src)
 # Bundled JS is generated in this directory, so the dependency is by file.
-add_custom_target(imulab_web_bundles DEPENDS ${IMULAB_WEB_OUT}/report.js ${IMULAB_WEB_OUT}/serve.js ${IMULAB_WEB_OUT}/board_worker.js)
+add_custom_target(imulab_web_bundles DEPENDS ${IMULAB_WEB_OUT}/report.js ${IMULAB_WEB_OUT}/serve.js ${IMULAB_WEB_OUT}/view_worker.js)
 add_dependencies(imulab_web_assets imulab_web_bundles)
 
 # For the browser tests (tests/web): where playwright-core lives.

@@ -16,3 +16,6 @@ endforeach()
 # The page's latency recorder on injected times, in node (web/src/serve/latency.ts).
 add_test(NAME serve.latency_recorder COMMAND ${IMULAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/latency_recorder.mjs)
 set_tests_properties(serve.latency_recorder PROPERTIES LABELS unit ENVIRONMENT "IMULAB_WEB_NODE_MODULES=${IMULAB_WEB_NODE_MODULES}")
+# The 3D views' render governor on injected costs, in node (web/src/serve/render_governor.ts).
+add_test(NAME serve.render_governor COMMAND ${IMULAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/render_governor.mjs)
+set_tests_properties(serve.render_governor PROPERTIES LABELS unit ENVIRONMENT "IMULAB_WEB_NODE_MODULES=${IMULAB_WEB_NODE_MODULES}")

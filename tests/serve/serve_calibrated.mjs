@@ -52,17 +52,14 @@ try {
   // Each drawn patch is where its cell is: the middle vertex of patch i, taken back from
   // three.js (x, y, z) to the board's (x, −z, y), falls in cell i by the page's own rule, and the
   // patches drawn green are exactly the covered cells counted.
-  const patches = await page.evaluate(() => {
-    const v = window.imulabServe.mag.sphere.patches;
+  // The patches as the sphere's scene holds them (in its worker: asked through the page).
+  const patches = await page.evaluate(async () => {
     const out = [];
-    for (const m of v) {
-      const a = m.geometry.getAttribute("position");
-      const k = Math.floor(a.count / 2);
-      const x = a.getX(k), y = a.getY(k), z = a.getZ(k);
+    for (const { middle: [x, y, z], green } of await window.imulabServe.mag.sphere.inspect()) {
       const b = [x, -z, y], n = Math.hypot(...b);
       const band = Math.min(4, Math.floor(((b[2] / n + 1) / 2) * 5));
       const sector = Math.min(11, Math.floor(((Math.atan2(b[1], b[0]) + Math.PI) / (2 * Math.PI)) * 12));
-      out.push({ cell: band * 12 + sector, green: m.material === window.imulabServe.mag.sphere.covered });
+      out.push({ cell: band * 12 + sector, green });
     }
     return out;
   });

@@ -31,8 +31,17 @@ try {
   check(offset >= spawnedWallS - 0.002 && offset <= helloWallS + 0.002,
         `realtime_offset_s ${offset} is not a wall time between the spawn (${spawnedWallS}) and the hello (${helloWallS})`);
 
+  // The page's warm-up: the board's first render compiles its shaders (seconds with
+  // SwiftShader on a loaded machine), and its samples wait for a render to count as drawn.
+  await page.waitForFunction(() => window.imulabServe.view.renders >= 2, null, { timeout: 30000, polling: 100 });
   await page.evaluate(() => window.imulabServe.latencyClear());
   await sleep(3000);
+  // Every sample that arrived before both a later board render and a later
+  // page frame started is drawn: the counts now, then two of each.
+  const mark = await page.evaluate(() => { const s = window.imulabServe; const l = s.latency();
+    return { accel: l.accel.arrival_ms.length, gyro: l.gyro.arrival_ms.length, renders: s.view.renders, frames: s.state.animationFrames }; });
+  await page.waitForFunction((m) => window.imulabServe.view.renders >= m.renders + 2 && window.imulabServe.state.animationFrames >= m.frames + 2,
+                             mark, { timeout: 20000, polling: 50 });
   const l = await page.evaluate(() => window.imulabServe.latency());
   check(l.offset_s === offset, `the recorder's offset ${l.offset_s} is not hello's ${offset}`);
   for (const [sensor, rate] of [["accel", 100], ["gyro", 125]]) {
@@ -42,8 +51,9 @@ try {
     const bad = a.filter((x) => !(x > 0 && x < 1000));
     check(bad.length === 0, `${sensor}: ${bad.length} of ${a.length} latencies at arrival outside (0, 1000) ms: ${bad.slice(0, 5).join(", ")}`);
     const drawn = d.map((x, i) => [x, a[i]]).filter(([x]) => x !== null);
-    // Drawn at the display frame after the message, so every drawn sample is; the newest may not be yet.
-    check(drawn.length >= 0.9 * a.length, `${sensor}: only ${drawn.length} of ${a.length} samples drawn`);
+    // Drawn at the page's display frame and the board's render after the message.
+    const undrawn = d.slice(0, mark[sensor]).filter((x) => x === null).length;
+    check(undrawn === 0, `${sensor}: ${undrawn} of the ${mark[sensor]} samples received before two more renders not drawn`);
     const before = drawn.filter(([x, arrival]) => !(x >= arrival && x < 1000));
     check(before.length === 0, `${sensor}: ${before.length} samples drawn before they arrived or over 1 s later: ${JSON.stringify(before.slice(0, 3))}`);
     const sorted = [...a].sort((x, y) => x - y);

@@ -13,13 +13,13 @@ using imulab::web::assets;
 using imulab::web::find_asset;
 
 TEST(WebAssets, EveryBundleAndStyleSheetIsEmbeddedWithItsType) {
-  for (std::string_view name : {"report.js", "serve.js", "board_worker.js", "uPlot.min.css"}) {
+  for (std::string_view name : {"report.js", "serve.js", "view_worker.js", "uPlot.min.css"}) {
     auto a = find_asset(name);
     ASSERT_TRUE(a) << name;
     EXPECT_GT(a->bytes.size(), 1000u) << name;
   }
   EXPECT_EQ(find_asset("report.js")->content_type, "text/javascript; charset=utf-8");
-  EXPECT_EQ(find_asset("board_worker.js")->content_type, "text/javascript; charset=utf-8");
+  EXPECT_EQ(find_asset("view_worker.js")->content_type, "text/javascript; charset=utf-8");
   EXPECT_EQ(find_asset("uPlot.min.css")->content_type, "text/css; charset=utf-8");
 }
 

@@ -1,10 +1,11 @@
 // The board's 3D scene for `imulab serve` (issue 7): the SEN-10724 with its
 // silkscreen axes, a level grid and a north mark, turned by the fused
-// orientation. Built where it is rendered: in board_worker.ts (the page's
-// usual path) or on the main thread (serve.ts, where a browser cannot hand a
-// canvas to a worker).
+// orientation. Built where it is rendered: in its worker (view_worker.ts,
+// the page's usual path) or on the main thread (views.ts, where a browser
+// cannot hand a canvas to a worker).
 import * as THREE from "three";
 import { SceneRenderer, SceneOptions, label } from "./three_view";
+import type { Scene, SceneMessage, FromViewWorker } from "./view_protocol";
 
 export type V3 = [number, number, number];
 export type Quaternion = [number, number, number, number];  // scalar first, board → ENU
@@ -66,4 +67,15 @@ export function buildBoardScene(view: SceneRenderer): THREE.Group {
   }
   scene.add(board);
   return board;
+}
+
+// The board as a Scene (view_protocol.ts): turned by `orientation` messages.
+export class BoardScene implements Scene {
+  seq = -1;
+  private board: THREE.Group;
+  constructor(view: SceneRenderer) { this.board = buildBoardScene(view); }
+  handle(m: SceneMessage): FromViewWorker | null {
+    if (m.type === "orientation") { this.board.quaternion.copy(threeQuaternion(m.q)); this.seq = m.seq; }
+    return null;
+  }
 }

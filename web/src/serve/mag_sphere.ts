@@ -6,7 +6,8 @@
 // missing (the picture PJRC's MotionCal gives; the thesis's Figs. 8-9 are
 // its XY projection, kept beside it in serve.ts).
 import * as THREE from "three";
-import { ThreeView, label } from "./three_view";
+import { SceneRenderer, SceneOptions, label } from "./three_view";
+import type { Scene, SceneMessage, FromViewWorker, MiddleOfPatch } from "./view_protocol";
 
 export type V3 = [number, number, number];
 
@@ -54,22 +55,26 @@ function cellGeometry(band: number, sector: number): THREE.BufferGeometry {
 }
 
 export const kSphereBackground = 0xf4f6f8;
+export const kSphereScene: SceneOptions = { background: kSphereBackground, fov: 35, near: 0.05, far: 100 };
+// At most 10 renders a second: its 6000-point clouds change at the
+// magnetometer's rate (3-75 Hz), and software WebGL renders on the CPU.
+export const kSphereMinIntervalMs = 100;
 
-export class MagSphereView {
-  private view: ThreeView;
+// The sphere as a Scene (view_protocol.ts), rendered in its worker or on
+// the main thread: `points` puts the clouds and the cells' colours, `turn`
+// the dragged view, `inspect` reports each patch's middle vertex and colour
+// (the browser test checks every patch is drawn in its own cell).
+export class SphereScene implements Scene {
+  readonly seq = -1;
   private world = new THREE.Group();  // turned by dragging
   private patches: THREE.Mesh[] = [];
   private covered = new THREE.MeshBasicMaterial({ color: 0x2f9a4a, transparent: true, opacity: 0.55, side: THREE.DoubleSide, depthWrite: false });
   private missing = new THREE.MeshBasicMaterial({ color: 0xb8bec6, transparent: true, opacity: 0.28, side: THREE.DoubleSide, depthWrite: false });
   private rawPoints: THREE.Points;
   private calPoints: THREE.Points;
-  private yaw = 0;
-  private pitch = 0;
 
   // `capacity`: the most points either cloud will hold (the ring buffer's size).
-  constructor(host: HTMLElement, capacity: number) {
-    // At most 10 renders a second: SwiftShader (the tests' WebGL) renders on the CPU.
-    this.view = new ThreeView(host, { background: kSphereBackground, fov: 35, near: 0.05, far: 100, minFrameIntervalMs: 100 });
+  constructor(private view: SceneRenderer, capacity: number) {
     for (let b = 0; b < kBands; b++) for (let s = 0; s < kSectors; s++) {
       const m = new THREE.Mesh(cellGeometry(b, s), this.missing);
       this.patches.push(m);
@@ -97,22 +102,25 @@ export class MagSphereView {
     };
     this.rawPoints = cloud(0xc82828);
     this.calPoints = cloud(0x1e46c8);
-    this.view.scene.add(this.world);
+    view.scene.add(this.world);
 
-    // Drag to turn the view (the back of the sphere is otherwise hidden).
-    let drag: { x: number; y: number } | null = null;
-    const c = this.view.canvas;
-    c.addEventListener("pointerdown", (e) => { drag = { x: e.clientX, y: e.clientY }; c.setPointerCapture(e.pointerId); });
-    c.addEventListener("pointerup", () => { drag = null; });
-    c.addEventListener("pointermove", (e) => {
-      if (!drag) return;
-      this.yaw += (e.clientX - drag.x) * 0.01;
-      this.pitch = Math.max(-1.5, Math.min(1.5, this.pitch + (e.clientY - drag.y) * 0.01));
-      drag = { x: e.clientX, y: e.clientY };
-      this.world.rotation.set(this.pitch, this.yaw, 0, "XYZ");
-      this.view.invalidate();
-    });
     this.fit(1.3);
+  }
+
+  handle(m: SceneMessage): FromViewWorker | null {
+    switch (m.type) {
+      case "points": this.update(m.raw, m.corrected, m.count, m.radiusUT, m.cells); return null;
+      case "turn": this.world.rotation.set(m.pitch, m.yaw, 0, "XYZ"); return null;
+      case "inspect": {
+        const patches: MiddleOfPatch[] = this.patches.map((p) => {
+          const a = p.geometry.getAttribute("position");
+          const k = Math.floor(a.count / 2);
+          return { middle: [a.getX(k), a.getY(k), a.getZ(k)], green: p.material === this.covered };
+        });
+        return { type: "inspected", id: m.id, patches };
+      }
+      default: return null;
+    }
   }
 
   // The camera far enough to see points out to `extent` sphere radii.
@@ -126,7 +134,7 @@ export class MagSphereView {
   // `raw`, `corrected`: `count` points in µT, x y z packed; `radiusUT`: the
   // reference sphere's radius (1 unit in the scene); `cells[i]` non-zero:
   // cell i is covered.
-  update(raw: Float32Array, corrected: Float32Array, count: number, radiusUT: number, cells: Uint8Array): void {
+  private update(raw: Float32Array, corrected: Float32Array, count: number, radiusUT: number, cells: Uint8Array): void {
     const r = radiusUT > 0 ? radiusUT : 1;
     // The camera frames the sphere and the corrected points, and the measured
     // ones out to 1.6 radii only: the live fit from a short arc has a sphere
@@ -148,8 +156,5 @@ export class MagSphereView {
     put(this.calPoints, corrected, Infinity);
     cells.forEach((c, i) => { this.patches[i].material = c ? this.covered : this.missing; });
     this.fit(extent);
-    this.view.invalidate();
   }
-
-  get canvas(): HTMLCanvasElement { return this.view.canvas; }
 }

@@ -2,12 +2,9 @@
 // fused orientation, the thesis's per-sensor angles beside it, strip charts,
 // the magnetometer's calibration picture and the loop's health, fed by the
 // WebSocket stream of src/serve/PROTOCOL.md (version 1).
-import * as THREE from "three";
 import uPlot from "uplot";
-import { MagSphereView, coverageCell, kCells } from "./mag_sphere";
-import { ThreeView, hostSize } from "./three_view";
-import { buildBoardScene, kBoardScene, threeQuaternion } from "./board_scene";
-import type { ToBoardWorker, FromBoardWorker } from "./board_protocol";
+import { coverageCell, kCells } from "./mag_sphere";
+import { BoardView, MagSphereView } from "./views";
 import { LatencyRecorder, wallNowS } from "./latency";
 
 // ---- the messages (src/serve/PROTOCOL.md) --------------------------------
@@ -51,84 +48,7 @@ function el<T extends HTMLElement>(id: string): T {
 const fmt = (v: number | null | undefined, digits = 1): string => (v === null || v === undefined || !isFinite(v) ? "–" : v.toFixed(digits));
 const deg = 180 / Math.PI;
 
-// ---- the board in 3D -------------------------------------------------------
-// Rendered in a worker (board_worker.ts) where the browser can hand a canvas
-// to one (transferControlToOffscreen: Chromium 69+, Firefox 105+, Safari
-// 17+): the page's main thread then never waits for the board's WebGL
-// frames, and the WebSocket's messages do not queue behind them (the
-// measured reason the latency goal was missed: src/serve/README.md). Where
-// it cannot, or the worker fails (no WebGL in workers), on the main thread.
-// The page's address ending in `#board=main` draws it on the main thread
-// anyway (to compare: bench_serve_browser --board main).
-// `onRendered(seq, wallS)`: the board was drawn with the orientation of
-// frame `seq` at wall time `wallS` (the latency's "drawn").
-class BoardView {
-  where: "worker" | "main" = "main";
-  renders = 0;
-  private worker: Worker | null = null;
-  private main: { view: ThreeView; board: THREE.Group } | null = null;
-  private seq = -1;
-  private last: [number, number, number, number] | null = null;  // for a late switch to the main thread
-
-  constructor(private host: HTMLElement, private onRendered: (seq: number, wallS: number) => void) {
-    const canvas = document.createElement("canvas");
-    const forceMain = new URLSearchParams(location.hash.slice(1)).get("board") === "main";
-    if (!forceMain && typeof Worker !== "undefined" && typeof canvas.transferControlToOffscreen === "function") {
-      try { this.startWorker(canvas); return; } catch (err) { this.worker = null; console.warn(`board: no worker (${String(err)}); drawn on the main thread`); }
-    }
-    this.startMain();
-  }
-
-  private startWorker(canvas: HTMLCanvasElement): void {
-    canvas.style.width = "100%"; canvas.style.height = "100%"; canvas.style.display = "block";
-    this.host.appendChild(canvas);
-    const offscreen = canvas.transferControlToOffscreen();
-    const worker = new Worker("board_worker.js");
-    this.worker = worker;
-    this.where = "worker";
-    this.host.dataset.renderer = this.where;  // for the tests
-    const post = (m: ToBoardWorker, transfer: Transferable[] = []) => worker.postMessage(m, transfer);
-    const [w, h] = hostSize(this.host);
-    post({ type: "init", canvas: offscreen, widthPx: w, heightPx: h, pixelRatio: window.devicePixelRatio || 1 }, [offscreen]);
-    new ResizeObserver(() => {
-      const [w, h] = hostSize(this.host);
-      post({ type: "size", widthPx: w, heightPx: h, pixelRatio: window.devicePixelRatio || 1 });
-    }).observe(this.host);
-    const fail = (why: string) => {
-      if (this.worker !== worker) return;
-      console.warn(`board: the worker failed (${why}); drawn on the main thread`);
-      worker.terminate();
-      this.worker = null;
-      canvas.remove();  // its control went to the worker: a new canvas for the main thread
-      this.startMain();
-    };
-    worker.onmessage = (e: MessageEvent<FromBoardWorker>) => {
-      const m = e.data;
-      if (m.type === "rendered") { this.renders = m.renders; this.onRendered(m.seq, m.wallS); }
-      else fail(m.message);
-    };
-    worker.onerror = (e: ErrorEvent) => { e.preventDefault(); fail(e.message || "error event"); };
-  }
-
-  private startMain(): void {
-    this.where = "main";
-    this.host.dataset.renderer = this.where;
-    const view = new ThreeView(this.host, kBoardScene);
-    const board = buildBoardScene(view);
-    view.onRender = () => { this.renders++; this.onRendered(this.seq, wallNowS()); };
-    this.main = { view, board };
-    if (this.last) this.setOrientation(this.last, this.seq);
-  }
-
-  setOrientation(q: [number, number, number, number], seq: number): void {
-    this.last = q;
-    this.seq = seq;
-    if (this.worker) this.worker.postMessage({ type: "orientation", seq, q } satisfies ToBoardWorker);
-    else if (this.main) { this.main.board.quaternion.copy(threeQuaternion(q)); this.main.view.invalidate(); }
-  }
-
-  get canvas(): HTMLCanvasElement { return this.host.querySelector("canvas") as HTMLCanvasElement; }
-}
+// ---- the board in 3D: views.ts (BoardView), board_scene.ts ----------------
 
 // Roll, pitch, heading of the fused orientation in the README's convention
 // (heading of board x from north clockwise, pitch x-up positive, roll

@@ -6,6 +6,7 @@
 // with a render loop on requestAnimationFrame that draws only when
 // something changed (invalidate()), at most once per `minFrameIntervalMs`.
 import * as THREE from "three";
+import { RenderGovernor, kDefaultGovernor } from "./render_governor";
 
 export interface SceneOptions {
   background: number;          // the scene's clear colour (the browser tests compare pixels to it)
@@ -16,6 +17,30 @@ export interface SceneOptions {
 
 export interface ThreeViewOptions extends SceneOptions {
   minFrameIntervalMs?: number; // 0 (default): every display frame that has a change
+  share?: number;              // the render governor's share of the time (render_governor.ts)
+}
+
+// Renders `render` at the display's frames (`nextFrame`) while `dirty()`,
+// as often as `governor` allows. A render's cost is measured from the start
+// of its frame callback to the first task after it: with the frame's
+// submission, where software compositing reads the WebGL canvas back (on a
+// main thread that includes the page's other drawing of that frame, which
+// delays messages just the same). `rendered()` after each render.
+export function governedLoop(nextFrame: (cb: (nowMs: number) => void) => void, governor: RenderGovernor,
+                             dirty: () => boolean, render: () => void, rendered: () => void): () => void {
+  let scheduled = false;
+  const frame = (nowMs: number) => {
+    scheduled = false;
+    if (!dirty()) return;
+    if (!governor.due(nowMs)) { schedule(); return; }
+    governor.started(nowMs);
+    const t0 = performance.now();
+    render();
+    setTimeout(() => governor.measured(performance.now() - t0), 0);
+    rendered();
+  };
+  const schedule = () => { if (!scheduled) { scheduled = true; nextFrame(frame); } };
+  return schedule;  // call when something changed
 }
 
 // The renderer, scene and camera, on a canvas of the page or an
@@ -53,7 +78,8 @@ export const hostSize = (host: HTMLElement): [number, number] => [Math.max(host.
 // requestAnimationFrame when invalidated.
 export class ThreeView extends SceneRenderer {
   private dirty = true;
-  private lastRender = -Infinity;
+  private governor: RenderGovernor;
+  private schedule: () => void;
   onRender: (() => void) | null = null;  // after each render
 
   constructor(private host: HTMLElement, o: ThreeViewOptions) {
@@ -61,30 +87,24 @@ export class ThreeView extends SceneRenderer {
     const c = this.renderer.domElement;
     c.style.width = "100%"; c.style.height = "100%"; c.style.display = "block";
     host.appendChild(c);
+    this.governor = new RenderGovernor({ ...kDefaultGovernor, minIntervalMs: o.minFrameIntervalMs ?? 0, share: o.share ?? kDefaultGovernor.share });
+    this.schedule = governedLoop((cb) => requestAnimationFrame(cb), this.governor, () => this.dirty,
+                                 () => { this.dirty = false; this.render(); }, () => this.onRender?.());
     new ResizeObserver(() => this.resize()).observe(host);
     this.resize();
-    const interval = o.minFrameIntervalMs ?? 0;
-    const loop = (now: number) => {
-      if (this.dirty && now - this.lastRender >= interval) {
-        this.render();
-        this.onRender?.();
-        this.dirty = false;
-        this.lastRender = now;
-      }
-      requestAnimationFrame(loop);
-    };
-    requestAnimationFrame(loop);
   }
 
-  // Draw again at the next display frame the interval allows.
-  invalidate(): void { this.dirty = true; }
+  // Draw again at the next display frame the governor allows.
+  invalidate(): void { this.dirty = true; this.schedule(); }
+
+  get costMs(): number | null { return this.governor.meanCostMs; }
 
   get canvas(): HTMLCanvasElement { return this.renderer.domElement; }
 
   private resize(): void {
     const [w, h] = hostSize(this.host);
     this.setSize(w, h, window.devicePixelRatio || 1);
-    this.dirty = true;
+    this.invalidate();
   }
 }
 
