@@ -72,10 +72,12 @@ try {
   const m0 = await metrics();
   const a0 = await page.evaluate(() => window.imulabServe.state.animationFrames);
   const board0 = await page.evaluate(() => window.imulabServe.view.renders);
+  const charts0 = await page.evaluate(() => window.imulabServe.state.chartDraws);
   const cpp = runCppClient(port);
   await sleep(seconds * 1000);
   const m1 = await metrics();
   const a1 = await page.evaluate(() => window.imulabServe.state.animationFrames);
+  const charts1 = await page.evaluate(() => window.imulabServe.state.chartDraws);
   const board1 = await page.evaluate(() => ({ renders: window.imulabServe.view.renders, where: window.imulabServe.view.where,
                                               costMs: window.imulabServe.view.costMs, sphereCostMs: window.imulabServe.mag.sphere.costMs,
                                               sphereWhere: window.imulabServe.mag.sphere.where }));
@@ -85,6 +87,7 @@ try {
   const busy = (name) => (m1[name] - m0[name]) / (m1.Timestamp - m0.Timestamp);
   result = { browser: browserLatency, clock, cpp: await cpp, frames,
              fps: (a1 - a0) / (m1.Timestamp - m0.Timestamp),
+             chartRate: (charts1 - charts0) / (m1.Timestamp - m0.Timestamp),
              board: { ...board1, rate: (board1.renders - board0) / (m1.Timestamp - m0.Timestamp) },
              mainThread: { task: busy("TaskDuration"), script: busy("ScriptDuration"), layout: busy("LayoutDuration") + busy("RecalcStyleDuration") } };
 } finally {
@@ -124,7 +127,7 @@ const cost = (c) => (c === null ? "–" : c.toFixed(1));
 console.log(`  board: ${result.board.rate.toFixed(1)} renders a second, ${where(result.board.where)}, mean render cost ${cost(result.board.costMs)} ms; ` +
             `sphere ${where(result.board.sphereWhere)}, ${cost(result.board.sphereCostMs)} ms (the governor's measure)` +
             (fragment ? `; page #${fragment}` : ""));
-console.log(`  page: ${result.fps.toFixed(1)} animation frames a second; its main thread busy ${(mt.task * 100).toFixed(0)} % of the time (script ${(mt.script * 100).toFixed(0)} %, ` +
+console.log(`  page: ${result.fps.toFixed(1)} animation frames a second, the charts drawn ${result.chartRate.toFixed(1)} times a second; its main thread busy ${(mt.task * 100).toFixed(0)} % of the time (script ${(mt.script * 100).toFixed(0)} %, ` +
             `style and layout ${(mt.layout * 100).toFixed(0)} %; Chromium's Performance.getMetrics)`);
 console.log(`  machine load average at the end: ${(await import("node:os")).loadavg()[0].toFixed(1)} (${(await import("node:os")).cpus().length} CPUs)`);
 // The acquisition's own account (its stderr at the stop): a loaded machine shows as

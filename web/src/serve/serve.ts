@@ -4,7 +4,8 @@
 // WebSocket stream of src/serve/PROTOCOL.md (version 1).
 import uPlot from "uplot";
 import { coverageCell, kCells } from "./mag_sphere";
-import { BoardView, MagSphereView } from "./views";
+import { BoardView, MagSphereView, pageSettings } from "./views";
+import { RenderGovernor, kDefaultGovernor } from "./render_governor";
 import { LatencyRecorder, wallNowS } from "./latency";
 
 // ---- the messages (src/serve/PROTOCOL.md) --------------------------------
@@ -273,7 +274,7 @@ function healthTable(table: HTMLTableElement, h: Health): void {
 
 // ---- the page ---------------------------------------------------------------------
 const state = {
-  frames: 0, healths: 0, lastSeq: 0, animationFrames: 0, paused: false, windowS: 10, hello: null as Hello | null,
+  frames: 0, healths: 0, lastSeq: 0, animationFrames: 0, chartDraws: 0, paused: false, windowS: 10, hello: null as Hello | null,
   replay: null as ReplayState | null, errors: [] as string[], lastQuaternion: null as [number, number, number, number] | null,
 };
 
@@ -288,8 +289,9 @@ function main(): void {
     angles: new Strip(el("chart-angles"), "angles", "°", ["tilt x", "tilt y", "heading", "fused roll", "fused pitch", "fused heading"],
       ["#d22", "#1a1", "#23d", "#f90", "#0aa", "#a0a"]),
   };
+  let onData = () => {};  // new data for the charts (set with the drawing loop below)
   const mag = new MagView(el<HTMLCanvasElement>("magplot"), el("magsphere"), el("mag-note"), () => state.hello?.calibrated ?? false);
-  el<HTMLButtonElement>("mag-reset").onclick = () => mag.reset();
+  el<HTMLButtonElement>("mag-reset").onclick = () => { mag.reset(); onData(); };
   const status = el("status");
   // ping → pong waiters, by id (clockCheck below).
   const pongWaiters = new Map<number, (p: Pong, receivedWallS: number) => void>();
@@ -298,7 +300,7 @@ function main(): void {
   const pauseButton = el<HTMLButtonElement>("pause");
   pauseButton.onclick = () => { state.paused = !state.paused; pauseButton.textContent = state.paused ? "Resume charts" : "Pause charts"; };
   const windowSelect = el<HTMLSelectElement>("window");
-  windowSelect.onchange = () => { state.windowS = Number(windowSelect.value); };
+  windowSelect.onchange = () => { state.windowS = Number(windowSelect.value); onData(); };
 
   let socket: WebSocket | null = null;
   const send = (m: object) => { if (socket && socket.readyState === WebSocket.OPEN) socket.send(JSON.stringify({ version: kVersion, ...m })); };
@@ -311,6 +313,7 @@ function main(): void {
 
   const onFrame = (f: Frame) => {
     state.frames++;
+    onData();
     state.lastSeq = f.seq;
     // The charts keep collecting while paused only up to their window; the drawing stops.
     for (const s of f.accel) charts.accel.push(s[0], [s[1], s[2], s[3]]);
@@ -341,7 +344,7 @@ function main(): void {
     seek.max = String(r.duration_s);
     if (!seeking) seek.value = String(r.position_s);
     el("position").textContent = `${r.position_s.toFixed(1)} / ${r.duration_s.toFixed(1)} s`;
-    if (previous && r.position_s < previous.position_s - 1e-6) { for (const c of Object.values(charts)) c.trim(-Infinity); mag.reset(); }  // seeked back: start the charts and the points again
+    if (previous && r.position_s < previous.position_s - 1e-6) { for (const c of Object.values(charts)) c.trim(-Infinity); mag.reset(); onData(); }  // seeked back: start the charts and the points again
   };
 
   const onMessage = (m: Message) => {
@@ -382,11 +385,31 @@ function main(): void {
   connect();
 
   // Drawing at the display's rate, not the stream's.
-  const draw = () => {
-    for (const c of Object.values(charts)) c.trim(state.windowS * (state.paused ? 3 : 1));
-    if (!state.paused) { for (const c of Object.values(charts)) c.draw(); mag.draw(); }
-    // The charts' draw calls of this display frame are issued (the board's render is stamped by BoardView).
-    latency.drawn(wallNowS());
+  // The charts and the magnetometer's plots are drawn when a frame brought
+  // data, as often as a render governor allows (render_governor.ts: their
+  // drawing, uPlot's paths and the 2-D canvases' rasterization at the
+  // frame's commit, may take a share of the time; on a GPU machine that is
+  // every display frame). Cost: from the draw calls to the first task after
+  // the frame (its commit included).
+  const chartGovernor = new RenderGovernor({ ...kDefaultGovernor, share: pageSettings(0).share });
+  let chartsDirty = false;
+  onData = () => { chartsDirty = true; };
+  const draw = (nowMs: number) => {
+    if (chartsDirty && (state.paused || chartGovernor.due(nowMs))) {
+      chartsDirty = false;
+      for (const c of Object.values(charts)) c.trim(state.windowS * (state.paused ? 3 : 1));
+      if (!state.paused) {
+        chartGovernor.started(nowMs);
+        const t0 = performance.now();
+        for (const c of Object.values(charts)) c.draw();
+        mag.draw();
+        setTimeout(() => chartGovernor.measured(performance.now() - t0), 0);
+        state.chartDraws++;
+      }
+      // The charts' draw calls for every sample received are issued (paused: held on
+      // purpose); the board's render is stamped by BoardView.
+      latency.drawn(wallNowS());
+    }
     state.animationFrames++;  // the display frames the page got (bench_serve_browser prints their rate)
     requestAnimationFrame(draw);
   };
