@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "devices/stick/sensor_stick.hpp"
+#include "iio/iio.hpp"
 #include "processing/output.hpp"
 #include "processing/processor.hpp"
 #include "runtime/stop_signal.hpp"
@@ -30,6 +31,55 @@ void feed(processing::Processor& p, const devices::SensorSample& sample, std::ve
   if (auto st = p.feed(sample); !st) errors.push_back(st.error());
 }
 
+void print_line(const processing::Processor& p, long index, double t_s, bool json) {
+  if (json) {
+    nlohmann::json j = processing::angles_json(p.estimate(), p.options().method);
+    j["index"] = index;
+    j["t_s"] = t_s;
+    std::fputs((j.dump() + "\n").c_str(), stdout);
+  } else {
+    std::fputs(processing::angles_text_line(t_s, p.estimate()).c_str(), stdout);
+  }
+  std::fflush(stdout);
+}
+
+// --bus iio: the kernel's drivers own the chips; each period a one-shot
+// sysfs read of each (src/iio), through the same processing.
+int run_angles_iio(const AnglesOptions& o, calib::CalibrationFile calibration) {
+  const iio::Paths paths{o.bus.iio_sysfs_root, o.bus.iio_dev_root};
+  auto stick = iio::open_stick(paths);
+  if (!stick) return report_failure("angles", stick.error());
+  for (const auto& n : stick->notes) std::fprintf(stderr, "imulab angles: %s\n", n.c_str());
+  std::string which;
+  for (const auto& s : stick->sensors) which += (which.empty() ? "" : ", ") + s.name() + " at " + s.dir();
+  std::fprintf(stderr, "imulab: bus: the kernel's IIO drivers under %s (%s; one-shot sysfs reads)\n",
+               paths.sysfs_root.c_str(), which.c_str());
+  const double declination = resolve_declination(o.processing, nullptr, "angles");
+  auto processor = make_processor(o.processing, o.period_s, declination, std::move(calibration));
+  if (!processor) return report_failure("angles", processor.error());
+  if (!o.json)
+    std::fputs(processing::line_header(processing::LineFormat::Angles, processor->options().method).c_str(), stdout);
+  auto signals = runtime::ScopedStopSignals::install();
+  if (!signals) return report_failure("angles", signals.error());
+  MonotonicClock clock;
+  const Nanos period = from_seconds(o.period_s);
+  const Nanos t0 = clock.now();
+  int exit_code = kExitOk;
+  for (long i = 0; i < o.count && !runtime::stop_requested(); ++i) {
+    clock.sleep_until(t0 + period * i);
+    std::vector<Error> errors;
+    for (auto& sensor : stick->sensors) {
+      auto sample = sensor.read_oneshot(clock);
+      if (sample) feed(*processor, *sample, errors);
+      else errors.push_back(sample.error());
+    }
+    for (const auto& e : errors) std::fprintf(stderr, "imulab angles: %s\n", e.to_string().c_str());
+    if (!errors.empty()) exit_code = kExitDeviceError;
+    print_line(*processor, i, static_cast<double>(i) * o.period_s, o.json);
+  }
+  return exit_code;
+}
+
 int run_angles(const AnglesOptions& o) {
   auto drivers = stick_driver_config(o.drivers);
   if (!drivers) return report_failure("angles", drivers.error());
@@ -39,6 +89,7 @@ int run_angles(const AnglesOptions& o) {
     if (!loaded) return report_failure("angles", loaded.error());
     calibration = std::move(loaded->file);
   }
+  if (o.bus.bus == "iio") return run_angles_iio(o, std::move(calibration));
   auto session = Session::open(o.bus);
   if (!session) return report_failure("angles", session.error());
   Session& s = **session;
@@ -71,16 +122,7 @@ int run_angles(const AnglesOptions& o) {
     if (r.gyro.sample) feed(*processor, {devices::SensorId::Gyro, r.gyro.sample->gyro, r.gyro.sample->temperature_c}, errors);
     for (const auto& e : errors) std::fprintf(stderr, "imulab angles: %s\n", e.to_string().c_str());
     if (!errors.empty()) exit_code = kExitDeviceError;
-    const double t_s = static_cast<double>(i) * o.period_s;
-    if (o.json) {
-      nlohmann::json j = processing::angles_json(processor->estimate(), method);
-      j["index"] = i;
-      j["t_s"] = t_s;
-      std::fputs((j.dump() + "\n").c_str(), stdout);
-    } else {
-      std::fputs(processing::angles_text_line(t_s, processor->estimate()).c_str(), stdout);
-    }
-    std::fflush(stdout);
+    print_line(*processor, i, static_cast<double>(i) * o.period_s, o.json);
   }
   return exit_code;
 }
@@ -104,7 +146,8 @@ void add_angles_command(CLI::App& app, int& exit_code) {
       "value), magnetic otherwise. Hard- and soft-iron correction, accelerometer bias/scale and the gyro\n"
       "bias come only from --calibration FILE (made by imulab calibrate accel|mag|gyro --out FILE):\n"
       "without it the raw values are used. With a [gyro] section the product integrates from the first\n"
-      "sample instead of waiting for rest. The same processing runs in imulab run and imulab replay.");
+      "sample instead of waiting for rest. The same processing runs in imulab run and imulab replay.\n"
+      "--bus iio reads the chips the kernel's drivers bound, one-shot through sysfs each PERIOD.");
   auto o = std::make_shared<AnglesOptions>();
   add_bus_options(*cmd, o->bus);
   add_driver_options(*cmd, o->drivers);

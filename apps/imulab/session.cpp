@@ -140,7 +140,7 @@ Result<devices::StickConfig> stick_driver_config(const DriverOptions& o) {
 void add_bus_options(CLI::App& cmd, BusOptions& o) {
   cmd.add_option("--bus", o.bus,
                  "I2C adapter: /dev/i2c-N, 'auto' (the first /dev/i2c-N where the probe finds the stick), "
-                 "'iio' (the kernel's own drivers: read, record, run), or 'sim' for the emulated sensor stick. "
+                 "'iio' (the kernel's own drivers: read, angles, record, run), or 'sim' for the emulated sensor stick. "
                  "Default: /dev/i2c-1 when it exists, else sim");
   cmd.add_option("--iio-sysfs", o.iio_sysfs_root, "--bus iio: the IIO devices' sysfs directory")
       ->group("Linux hardware")
@@ -217,7 +217,7 @@ Result<std::unique_ptr<Session>> Session::open(const BusOptions& o) {
   } else if (which == "iio") {
     // The kernel's drivers own the chips: there is no I2C bus to hand out.
     return make_error(ErrorKind::InvalidArgument,
-                      "--bus iio (the kernel's IIO drivers) is read by `imulab read`, `record` and `run`; this "
+                      "--bus iio (the kernel's IIO drivers) is read by `imulab read`, `angles`, `record` and `run`; this "
                       "command talks I2C to the chips: give --bus /dev/i2c-N or auto (and unbind the kernel drivers)");
   } else if (which == "auto") {
     const auto adapters = o.auto_adapters.empty() ? iio::default_adapters() : o.auto_adapters;

@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "iio_test_tree.hpp"
@@ -162,4 +163,51 @@ TEST(IioRecord, RunShowsTheBufferedSamplesAndOneShotReadsEachChipAtItsRate) {
   auto stray = run_command({imulab_binary(), "run", "--bus", "sim", "--iio-buffered", "--duration", "1"});
   EXPECT_EQ(stray.exit_code, 2) << stray.err;
   EXPECT_NE(stray.err.find("--iio-buffered"), std::string::npos) << stray.err;
+}
+
+// angles --bus iio: ideal emulated chips at roll 20°, pitch -35°, their
+// counts in the _raw files: the product method's roll and pitch are the
+// emulated attitude, to the ADXL345's half LSB, and the tilt-compensated
+// heading the emulated one (as Angles in tests/app).
+TEST(IioRecord, AnglesReadsTheSysfsFilesThroughTheSameProcessing) {
+  VirtualClock clock;
+  sim::StickConfig config;
+  config.errors.ideal = true;
+  config.roll_deg = 20;
+  config.pitch_deg = -35;
+  config.yaw_deg = 123;
+  sim::EmulatedStick emulated(config, clock);
+  auto report = devices::probe_sensor_stick(emulated.bus());
+  std::vector<std::string> notes;
+  devices::StickConfig no_offsets;  // the thesis's OFSX..Z would tilt an ideal chip's counts
+  no_offsets.accel.offsets = {0, 0, 0};
+  auto drivers = devices::SensorStick::open(emulated.bus(), clock, report, no_offsets, notes);
+  ASSERT_TRUE(drivers.ok());
+  ASSERT_TRUE((*drivers)->wait_for_first_samples(Nanos(2'000'000'000)).ok());
+  clock.sleep_for(Nanos(400'000'000));
+  std::vector<Error> errors;
+  const auto r = (*drivers)->poll(errors);
+  ASSERT_TRUE(errors.empty());
+  ASSERT_TRUE(r.accel.sample && r.mag.sample && r.gyro.sample);
+
+  Tree tree;
+  tree.device("iio:device0", "adxl345", "accel", (*drivers)->accel()->mps2_per_lsb());
+  tree.device("iio:device1", "hmc5883l", "magn", (*drivers)->hmc5883l()->microtesla_per_lsb() / 100.0);
+  tree.device("iio:device2", "itg3200", "anglvel", devices::itg3200::Itg3200::rad_s_per_lsb());
+  tree.raw("iio:device0", "accel", r.accel.sample->raw);
+  tree.raw("iio:device1", "magn", r.mag.sample->raw);
+  tree.raw("iio:device2", "anglvel", r.gyro.sample->gyro.raw);
+  auto a = run_command({imulab_binary(), "angles", "--bus", "iio", "--iio-sysfs", tree.paths.sysfs_root, "--iio-dev",
+                        tree.paths.dev_root, "--json", "--count", "5", "--period", "0.02", "--declination", "1.22"});
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_NE(a.err.find("the kernel's IIO drivers under " + tree.paths.sysfs_root), std::string::npos) << a.err;
+  std::vector<std::string> lines;
+  std::istringstream in(a.out);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 5u) << a.out;
+  const auto last = nlohmann::json::parse(lines.back());
+  EXPECT_NEAR(last["roll_deg"].get<double>(), 20.0, 0.3);
+  EXPECT_NEAR(last["pitch_deg"].get<double>(), -35.0, 0.3);
+  // WMM2025's +1.22° at the emulated site (tests/app Angles): the true heading.
+  EXPECT_NEAR(last["heading_deg"].get<double>(), 123.0, 0.5);
 }
