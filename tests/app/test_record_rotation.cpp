@@ -3,7 +3,14 @@
 // seed: the parts, read back one by one and concatenated in name order,
 // must hold exactly its samples.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <chrono>
+#include <thread>
 
 #include <algorithm>
 #include <filesystem>
@@ -18,6 +25,8 @@ using imulab::testing::imulab_binary;
 using imulab::testing::run_command;
 namespace fs = std::filesystem;
 namespace record = imulab::record;
+
+extern char** environ;
 
 namespace {
 
@@ -150,6 +159,66 @@ TEST(RecordRotation, CtrlCClosesTheCurrentPartCleanlyWithDurationZero) {
     ASSERT_TRUE(rd.ok());
     EXPECT_TRUE(rd->recovery().complete()) << rd->recovery().to_string();  // the last one too: end block written
   }
+}
+
+// A recorder killed with SIGKILL (power cut, OOM killer) mid-part: the
+// earlier parts are complete, the current one reads as cut up to its last
+// synced block, and a restart numbers on after it.
+TEST(RecordRotation, SigkillLeavesEarlierPartsCompleteAndTheCurrentOneRecoverable) {
+  const std::string dir = fresh_dir("imulab_rotation_sigkill");
+  std::vector<std::string> argv{imulab_binary(), "record", "--bus", "sim", "--realtime", "--duration", "0",
+                                "-o", dir + "/s.imrec", "--rotate-interval", "1"};
+  std::vector<char*> args;
+  for (auto& a : argv) args.push_back(a.data());
+  args.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  std::this_thread::sleep_for(std::chrono::milliseconds(3200));
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+
+  auto listed = record::list_parts(dir + "/s.imrec");
+  ASSERT_TRUE(listed.ok());
+  ASSERT_GE(listed->size(), 2u);
+  size_t samples = 0;
+  for (size_t i = 0; i < listed->size(); ++i) {
+    auto r = record::RecordingReader::open((*listed)[i].path);
+    ASSERT_TRUE(r.ok()) << (*listed)[i].path;
+    const bool current = i + 1 == listed->size();
+    if (!current || r->recovery().has_end) {
+      // (The current part has an end block only if the kill fell between
+      // closing one part and starting the next: then every part is whole.)
+      EXPECT_TRUE(r->recovery().complete()) << r->recovery().to_string();
+    } else {
+      // Cut: the missing end block is reported, and at most a block torn by the
+      // kill (a write cut short between pages) before it.
+      const auto& issues = r->recovery().issues;
+      ASSERT_GE(issues.size(), 1u);
+      ASSERT_LE(issues.size(), 2u) << r->recovery().to_string();
+      EXPECT_NE(issues.back().message.find("not closed"), std::string::npos) << r->recovery().to_string();
+    }
+    if (!current) {
+      EXPECT_GT(r->samples().size(), 100u);  // a second of 100 + 125 + 3 Hz
+    }
+    samples += r->samples().size();
+  }
+  EXPECT_GT(samples, 400u);
+  // A restart after the kill: the next number, the cut part left as it is.
+  const uint64_t last = listed->back().number;
+  auto again = run_command({imulab_binary(), "record", "--bus", "sim", "--duration", "1", "-o", dir + "/s.imrec",
+                            "--rotate-interval", "10"});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  auto after = record::list_parts(dir + "/s.imrec");
+  ASSERT_TRUE(after.ok());
+  ASSERT_EQ(after->size(), listed->size() + 1);
+  EXPECT_EQ(after->back().number, last + 1);
 }
 
 TEST(RecordRotation, BadCombinationsAreOneLineUsageErrors) {
