@@ -11,7 +11,15 @@ function(imulab_add_test name)
   if(IMULAB_SANITIZE_LABEL)
     list(APPEND T_LABELS ${IMULAB_SANITIZE_LABEL})
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 30)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+  # The labels are set by a script ctest runs after the discovered list: a
+  # list given to gtest_discover_tests' PROPERTIES is split on the way
+  # ("unit;data" became LABELS unit and a stray property named data, so
+  # `ctest -L data` found nothing).
+  set(labels_script "${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake")
+  file(WRITE "${labels_script}"
+       "foreach(t IN LISTS ${name}_TESTS)\n  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${T_LABELS}\")\nendforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${labels_script}")
 endfunction()
 
 imulab_add_test(test_bus SOURCES bus/test_bus.cpp LIBS imulab_emulator LABELS unit)
