@@ -188,7 +188,9 @@ Result<IronCorrection> thesis_iron_correction(double alpha, double beta, double 
   return c;
 }
 
-EulerDeg euler_from_attitude_deg(const Quat& board_to_enu) {
+Result<EulerDeg> euler_from_attitude_deg(const Quat& board_to_enu) {
+  if (!board_to_enu.coeffs().allFinite()) return invalid("attitude quaternion has a non-finite component (NaN or inf)");
+  if (board_to_enu.norm() == 0.0) return invalid("attitude quaternion is zero: no rotation");
   const Eigen::Matrix3d r = board_to_enu.normalized().toRotationMatrix();
   EulerDeg e;
   e.pitch_deg = units::rad_to_deg(std::asin(std::clamp(r(2, 0), -1.0, 1.0)));

@@ -125,13 +125,14 @@ Result<RollPitch> roll_pitch_deg(const Vec3& accel, const RollPitchParams& param
 // column (cos pitch · cos yaw, cos pitch · sin yaw, ·). Heading is of board
 // x clockwise from the frame's north (magnetic for a filter's frame: add the
 // declination), in [0, 360). At pitch ±90° roll and heading share one axis:
-// roll is then 0 and the heading carries the turn.
+// roll is then 0 and the heading carries the turn. A quaternion with a
+// non-finite component or of zero norm (a diverged filter) → Error.
 struct EulerDeg {
   double roll_deg = 0.0;
   double pitch_deg = 0.0;
   double heading_deg = 0.0;
 };
-EulerDeg euler_from_attitude_deg(const Quat& board_to_enu);
+Result<EulerDeg> euler_from_attitude_deg(const Quat& board_to_enu);
 
 // ------------------------------------------------------------- heading -----
 

@@ -208,8 +208,13 @@ void Processor::fuse(const Vec3& rate_rad_s) {
   in.acc_mps2 = *estimate_.accel_mps2;
   in.mag_uT = estimate_.mag_uT;
   estimate_.fused = fusion_->update(in);
-  estimation::EulerDeg e = estimation::euler_from_attitude_deg(estimate_.fused->earth_from_sensor);
-  // Finite by construction (a unit quaternion, a finite declination): wrap_deg cannot fail here.
+  auto euler = estimation::euler_from_attitude_deg(estimate_.fused->earth_from_sensor);
+  if (!euler) {  // a diverged filter: no angles rather than NaN ones
+    estimate_.fused_euler_deg.reset();
+    return;
+  }
+  estimation::EulerDeg e = *euler;
+  // Finite (a finite quaternion, a finite declination): wrap_deg cannot fail here.
   if (auto wrapped = estimation::wrap_deg(e.heading_deg + options_.declination_deg, options_.range)) e.heading_deg = *wrapped;
   estimate_.fused_euler_deg = e;
 }

@@ -406,3 +406,19 @@ TEST(IronCorrection, SoftIronTimesRawMinusHardIron) {
   c.soft_iron(1, 1) = kInf;
   expect_invalid(apply_iron_correction(Vec3(0, 0, 0), c), "inf soft iron");
 }
+
+// ------------------------------------------------ euler from an attitude --
+
+TEST(EulerFromAttitude, NonFiniteOrZeroQuaternionIsAnErrorNotNaNAngles) {
+  // A diverged fusion filter's quaternion: the angles are undefined.
+  expect_invalid(euler_from_attitude_deg(Quat(kNaN, 0, 0, 1)), "NaN w");
+  expect_invalid(euler_from_attitude_deg(Quat(1, 0, kInf, 0)), "inf y");
+  expect_invalid(euler_from_attitude_deg(Quat(0, 0, 0, 0)), "zero quaternion");
+  // Not unit: normalised first. A rotation of 90° about z (ENU up) turns the
+  // nose from east (heading 90°) to north (heading 0°): Rz(90° − heading).
+  auto e = euler_from_attitude_deg(Quat(2 * std::cos(rad(45)), 0, 0, 2 * std::sin(rad(45))));
+  ASSERT_TRUE(e.ok());
+  EXPECT_NEAR(e->roll_deg, 0.0, 1e-12);
+  EXPECT_NEAR(e->pitch_deg, 0.0, 1e-12);
+  EXPECT_NEAR(e->heading_deg, 0.0, 1e-9);
+}

@@ -396,7 +396,9 @@ TEST(ProcessorFusion, EulerAnglesOfAnAttitudeAreTheOnesItWasMadeFrom) {
   for (double roll : {-170.0, -90.0, -20.0, 0.0, 35.0, 179.0})
     for (double pitch : {-89.0, -45.0, 0.0, 10.0, 89.0})
       for (double heading : {0.0, 45.0, 123.0, 270.0, 359.0}) {
-        const auto e = estimation::euler_from_attitude_deg(sim::attitude_from_euler_deg(roll, pitch, heading));
+        const auto r = estimation::euler_from_attitude_deg(sim::attitude_from_euler_deg(roll, pitch, heading));
+        ASSERT_TRUE(r.ok());
+        const auto& e = *r;
         EXPECT_NEAR(e.roll_deg, roll, 1e-9) << roll << " " << pitch << " " << heading;
         EXPECT_NEAR(e.pitch_deg, pitch, 1e-9);
         EXPECT_NEAR(angle_error(e.heading_deg, heading), 0.0, 1e-9);
@@ -405,7 +407,9 @@ TEST(ProcessorFusion, EulerAnglesOfAnAttitudeAreTheOnesItWasMadeFrom) {
       }
   // Nose straight up: roll and heading share the vertical axis; roll is 0, the heading
   // is where the board's y axis says (the board's top faces the heading's direction).
-  const auto up = estimation::euler_from_attitude_deg(sim::attitude_from_euler_deg(0.0, 90.0, 60.0));
+  const auto up_r = estimation::euler_from_attitude_deg(sim::attitude_from_euler_deg(0.0, 90.0, 60.0));
+  ASSERT_TRUE(up_r.ok());
+  const auto& up = *up_r;
   EXPECT_NEAR(up.pitch_deg, 90.0, 1e-6);
   EXPECT_NEAR(up.roll_deg, 0.0, 1e-9);
   EXPECT_NEAR(up.heading_deg, 60.0, 1e-6);
