@@ -8,6 +8,7 @@
 // accelerometer, calibrated = soft_iron · (raw − hard_iron) for the
 // magnetometer, corrected = rate − bias(T) for the gyroscope.
 #include <cstdio>
+#include <fmt/format.h>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -56,6 +57,7 @@ Result<calib::CsvData> load_csv(const Options& o, bool magnetic) {
     c.columns = cols;
   }
   if (!o.time_column.empty()) c.time_column = o.time_column;
+  c.sample_rate_hz = o.rate_hz;
   return calib::load_xyz_csv(o.from, c);
 }
 
@@ -72,7 +74,8 @@ Result<AccelInput> file_accel(const Options& o, const calib::RecordingInputs* re
     return in;
   }
   IMULAB_TRY_ASSIGN(auto csv, load_csv(o, false));
-  if (csv.t_s.empty()) return usage("--from: rest detection needs a time column (--time-column NAME)");
+  if (csv.t_s.empty())
+    return usage("--from " + o.from + ": rest detection needs a time column (--time-column NAME) or the sample rate (--rate HZ)");
   for (size_t i = 0; i < csv.xyz.size(); ++i) in.samples.push_back({csv.t_s[i], csv.xyz[i]});
   in.chip_id = kCsvChip;
   return in;
@@ -109,6 +112,29 @@ Result<GyroInput> file_gyro(const Options& o, const calib::RecordingInputs* rec)
 
 // ---- the fits ----
 
+std::string bits(uint8_t b) {
+  std::string out = "0b";
+  for (int k = 7; k >= 0; --k) out += (b >> k) & 1 ? '1' : '0';
+  return out;
+}
+
+// The bias applied in the chip instead (SPEC §4.4): OFSX..OFSZ, 15.6 mg/LSB,
+// two's complement, added by the ADXL345 to every reading (data sheet Rev. G
+// p. 24, "Offset Calibration"). What the registers cannot hold (their
+// quantisation, saturation) is left over, and scale and cross-axis still
+// need the file: with the registers written, the file's bias must not be
+// applied as well.
+Result<nlohmann::json> offset_registers_json(const Vec3& bias_mps2) {
+  IMULAB_TRY_ASSIGN(const auto r, calib::adxl345_offset_registers(bias_mps2 / units::kStandardGravity_mps2));
+  nlohmann::json bytes = nlohmann::json::array();
+  for (uint8_t b : r.byte) bytes.push_back(bits(b));
+  return nlohmann::json{{"registers", r.value},
+                        {"register_bytes", bytes},
+                        {"saturated", r.saturated},
+                        {"remaining_bias_mps2", vec(r.remaining_bias_g * units::kStandardGravity_mps2)},
+                        {"option", fmt::format("--accel-offsets {},{},{}", r.value[0], r.value[1], r.value[2])}};
+}
+
 Result<nlohmann::json> thesis_accel(const AccelInput& in) {
   // Thesis Table 3: rows = measured axis, columns = X+ X− Y+ Y− Z+ Z−, in g.
   calib::SixPositionTable table;
@@ -116,11 +142,7 @@ Result<nlohmann::json> thesis_accel(const AccelInput& in) {
   const auto t = calib::thesis_six_position_offsets(table);
   const auto up_down = calib::six_pose_bias_scale(table);
   nlohmann::json bytes = nlohmann::json::array();
-  for (uint8_t b : t.register_byte) {
-    std::string bits = "0b";
-    for (int k = 7; k >= 0; --k) bits += (b >> k) & 1 ? '1' : '0';
-    bytes.push_back(bits);
-  }
+  for (uint8_t b : t.register_byte) bytes.push_back(bits(b));
   nlohmann::json rows = nlohmann::json::array();
   for (int r = 0; r < 3; ++r) {
     nlohmann::json row = nlohmann::json::array();
@@ -145,6 +167,7 @@ Result<nlohmann::json> fit_accel(const Options& o, AccelInput in, calib::Calibra
   if (o.method == "reference") {
     IMULAB_TRY_ASSIGN(const auto cal, calib::fit_accel_reference(in.poses));
     file.accel = calib::to_section(cal, in.chip_id);
+    IMULAB_TRY_ASSIGN(auto registers, offset_registers_json(cal.bias_mps2));
     return nlohmann::json{
         {"sensor", "accel"},
         {"method", "least-squares-12"},
@@ -161,6 +184,7 @@ Result<nlohmann::json> fit_accel(const Options& o, AccelInput in, calib::Calibra
         {"mounting_rotation_rad", vec(cal.parts.mounting_rotation_rad)},
         {"mounting_rotation_sigma_rad", vec(cal.parts_sigma.mounting_rotation_rad)},
         {"gravity_mps2", cal.gravity_mps2},
+        {"adxl345_offsets", registers},
         {"quality",
          {{"poses", cal.poses},
           {"residual_rms_mps2", cal.magnitude_residual_rms_mps2},
@@ -179,6 +203,7 @@ Result<nlohmann::json> fit_accel(const Options& o, AccelInput in, calib::Calibra
   fit.gravity_mps2 = in.gravity_mps2;
   IMULAB_TRY_ASSIGN(const auto cal, calib::fit_accel_calibration(means, fit));
   file.accel = calib::to_section(cal, in.chip_id);
+  IMULAB_TRY_ASSIGN(auto registers, offset_registers_json(cal.bias_mps2));
   return nlohmann::json{
       {"sensor", "accel"},
       {"method", "least-squares-9"},
@@ -190,6 +215,7 @@ Result<nlohmann::json> fit_accel(const Options& o, AccelInput in, calib::Calibra
       {"misalignment", vec(cal.misalignment_rad)},
       {"misalignment_sigma", vec(cal.misalignment_sigma_rad)},
       {"gravity_mps2", cal.gravity_mps2},
+      {"adxl345_offsets", registers},
       {"quality",
        {{"poses", cal.poses},
         {"residual_rms_mps2", cal.residual_rms_mps2},
@@ -223,6 +249,8 @@ Result<nlohmann::json> fit_mag(const Options& o, const MagInput& in, calib::Cali
         {"field_uT", q.raw_field_uT},
         {"expected_field_uT", q.expected_field_uT ? nlohmann::json(*q.expected_field_uT) : nlohmann::json(nullptr)},
         {"coverage", q.coverage},
+        {"raw_spread", q.raw_spread},
+        {"calibrated_spread", q.calibrated_spread},
         {"heading_error_deg", q.heading_error_deg}}}};
 }
 
@@ -354,7 +382,9 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       "       static poses found by rest detection; residual |a| - g. --method reference: the 12-parameter\n"
       "       linear fit raw = A f + bias when each pose's attitude is known (the virtual rig, or a fixture):\n"
       "       A holds the chip's mounting rotation too, and the result is in the board frame. --method thesis:\n"
-      "       the six positions and Table 4's offsets (OFSX..OFSZ bytes).\n"
+      "       the six positions and Table 4's offsets (OFSX..OFSZ bytes). The fits also give adxl345_offsets:\n"
+      "       the OFSX..OFSZ values (15.6 mg/LSB) that remove the bias in the chip, to apply with\n"
+      "       --accel-offsets X,Y,Z (run, angles, record) instead of the file's bias, not as well.\n"
       "mag:   ellipsoid fit (algebraic start, geometric refinement): hard iron and soft iron, residual, field\n"
       "       strength against the WMM, sphere coverage, implied heading error; a level (2-D) turn is detected\n"
       "       and fitted as an ellipse; --method thesis: the thesis's min/max alpha, beta, sigma.\n"
@@ -364,7 +394,11 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       "guided procedure says on stderr which pose to hold or how to turn, and the operator answers with Enter;\n"
       "a bad pose is asked again; Ctrl-C stops it, saying what was collected, and nothing is written.\n"
       "--from FILE: a recording (imulab record; `all` calibrates its three sensors into one file) or a CSV\n"
-      "of x, y, z (header row, or --columns) with --unit uT|gauss|counts-per-gauss|g|mps2|counts-per-g [--gain].\n"
+      "of x, y, z (header row, or --columns) with --unit uT|gauss|counts-per-gauss|g|mps2|counts-per-g [--gain];\n"
+      "accel needs times: a t/t_s/time column, --time-column NAME, or --rate HZ.\n"
+      "--json: one object in one convention (src/calib/README.md, `calibrate --json`): mag calibrated =\n"
+      "soft_iron * (raw - hard_iron); accel calibrated = M * (raw - bias), M = (diag(scale) (I + K))^-1; each\n"
+      "value with its *_sigma (standard uncertainty) and the quality figures.\n"
       "--out FILE writes the calibration file (TOML, src/calib/README.md). Exit status: 0 done; 1 a live fit\n"
       "refused (the board moved, too few poses) or the operator stopped; 2 bad usage or input; 3 a bus error.");
   auto o = std::make_shared<Options>();
@@ -387,6 +421,9 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--gain", o->gain, "LSB per gauss or per g, for counts units")->group("Input");
   cmd->add_option("--columns", o->columns, "X,Y,Z column numbers (1-based) instead of header names")->group("Input");
   cmd->add_option("--time-column", o->time_column, "Name of the time column (s)")->group("Input");
+  cmd->add_option("--rate", o->rate_hz, "Sample rate in Hz of a CSV without a time column (row k at k/rate s)")
+      ->check(CLI::PositiveNumber)
+      ->group("Input");
   cmd->add_option("--expected-field", o->expected_field_uT, "Local field magnitude in µT (WMM) for the check");
   cmd->add_option("--sim-shake", o->sim_shake,
                   "Emulator: the operator (--guided) or the rig (gyro) shakes the board during pose N, the first "

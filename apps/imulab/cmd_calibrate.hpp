@@ -25,6 +25,7 @@ struct Options {
   double gain = 0.0;
   std::string columns;          // "2,3,4"
   std::string time_column;
+  std::optional<double> rate_hz;  // CSV without a time column: its sample rate
   std::optional<double> expected_field_uT;
   bool guided = false;          // always on hardware
   std::optional<double> duration_s;  // gyro: the hold (default 300 s); mag guided: the longest turn (600 s)

@@ -89,6 +89,9 @@ Result<CsvData> parse_xyz_csv(const std::string& text, const std::string& src, c
   if (counts && !(std::isfinite(o.gain) && o.gain > 0)) {
     return csv_error(src, 0, "counts need a gain (LSB per gauss or per g) above zero");
   }
+  if (o.sample_rate_hz && !(std::isfinite(*o.sample_rate_hz) && *o.sample_rate_hz > 0)) {
+    return csv_error(src, 0, "the sample rate must be above 0 Hz");
+  }
   double factor = 1.0;  // input unit -> SI
   switch (o.unit) {
     case CsvUnit::Gauss: factor = units::kMicroteslaPerGauss; break;
@@ -120,7 +123,16 @@ Result<CsvData> parse_xyz_csv(const std::string& text, const std::string& src, c
     if (first) {
       first = false;
       width = fields.size();
-      const bool header = std::any_of(fields.begin(), fields.end(), [](const std::string& f) { return !to_number(f); });
+      // A header names columns: some field is not a number. With the columns
+      // given by number only those three decide, so a data row whose other
+      // fields are text (SisFall ends each row with "70;") is not taken for one.
+      const auto not_number = [](const std::string& f) { return !to_number(f); };
+      bool header = std::any_of(fields.begin(), fields.end(), not_number);
+      if (header && o.columns && !o.time_column) {
+        header = false;
+        for (int c : *o.columns)
+          if (c >= 1 && c <= static_cast<int>(fields.size()) && not_number(fields[static_cast<size_t>(c - 1)])) header = true;
+      }
       if (header) {
         auto find = [&](const std::string& name) -> int {
           for (size_t i = 0; i < fields.size(); ++i)
@@ -206,6 +218,10 @@ Result<CsvData> parse_xyz_csv(const std::string& text, const std::string& src, c
     out.xyz.push_back(v);
   }
   if (out.xyz.empty()) return csv_error(src, 0, "no data rows");
+  if (o.sample_rate_hz && out.t_s.empty()) {
+    out.t_s.reserve(out.xyz.size());
+    for (size_t k = 0; k < out.xyz.size(); ++k) out.t_s.push_back(static_cast<double>(k) / *o.sample_rate_hz);
+  }
   return out;
 }
 

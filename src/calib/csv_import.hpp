@@ -36,12 +36,16 @@ struct CsvImportOptions {
   std::optional<std::array<std::string, 3>> column_names;
   // Time column by header name; by default one named t, t_s, time or time_s if present.
   std::optional<std::string> time_column;
+  // A file without a time column sampled at a known rate (SisFall: 200 Hz):
+  // row k (0-based, data rows only) gets t = k / rate. Ignored when the file
+  // has a time column.
+  std::optional<double> sample_rate_hz;
   char delimiter = ',';
 };
 
 struct CsvData {
   std::vector<Vec3> xyz;        // SI: µT or m/s²
-  std::vector<double> t_s;      // empty when the file has no time column
+  std::vector<double> t_s;      // empty when the file has no time column and no sample_rate_hz was given
   std::array<std::string, 3> column_names;  // as found (or "column N")
   bool magnetic = true;
   size_t skipped_lines = 0;     // blank and '#' comment lines

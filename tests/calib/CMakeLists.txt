@@ -12,3 +12,6 @@ imulab_add_test(test_calibrate_cli SOURCES test_calibrate_cli.cpp
   LIBS imulab_test_run imulab_calib imulab_record imulab_sim imulab_adxl345 imulab_hmc5883l imulab_itg3200
        nlohmann_json::nlohmann_json LABELS e2e)
 add_dependencies(test_calibrate_cli imulab)
+imulab_add_test(test_calibrate_csv_cli SOURCES test_calibrate_csv_cli.cpp
+  LIBS imulab_test_run imulab_calib nlohmann_json::nlohmann_json LABELS e2e data)
+add_dependencies(test_calibrate_csv_cli imulab)

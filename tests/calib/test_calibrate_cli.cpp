@@ -107,6 +107,67 @@ TEST(CalibrateAccel, ReferenceMethodSeesTheMountingRotationAndTheFileCarriesTheM
   std::filesystem::remove(cal);
 }
 
+namespace {
+
+// Mean of the accelerometer over `count` reads at 100 Hz with the board held at `attitude` (R,P,H).
+Vec3 mean_accel(const std::string& attitude, const std::string& offsets, int count = 200) {
+  auto r = run_command({imulab_binary(), "read", "--bus", "sim", "--attitude", attitude, "--accel-offsets", offsets,
+                        "--period", "0.01", "--count", std::to_string(count), "--json"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  Vec3 sum = Vec3::Zero();
+  int n = 0;
+  for (const auto& line : imulab::testing::split_lines(r.out)) {
+    sum += vec(json::parse(line)["accel"]["mps2"]);
+    ++n;
+  }
+  return n ? Vec3(sum / n) : Vec3::Constant(NAN);
+}
+
+}  // namespace
+
+TEST(CalibrateAccel, TheFitsOffsetRegistersRemoveItsBiasInTheChip) {
+  // The 9-parameter fit on the rig gives the OFSX..OFSZ values (15.6 mg/LSB,
+  // two's complement) for its bias. Written with --accel-offsets, the chip's
+  // own bias is then measured the thesis's way, each axis up and down:
+  // (up + down)/2 = bias + registers (scale and cross-axis cancel), which
+  // must be what the JSON says is left (the registers' quantisation).
+  auto r = run_command(calibrate({"accel", "--bus", "sim", "--json"}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  const json& ofs = j["adxl345_offsets"];
+  const Vec3 bias = vec(j["bias"]), remaining = vec(ofs["remaining_bias_mps2"]);
+  constexpr double kLsb_mps2 = 15.6e-3 * 9.80665;
+  std::string option;
+  for (int i = 0; i < 3; ++i) {
+    const int reg = ofs["registers"][i].get<int>();
+    EXPECT_EQ(reg, static_cast<int>(std::lround(-bias[i] / kLsb_mps2))) << i;
+    EXPECT_NEAR(remaining[i], bias[i] + reg * kLsb_mps2, 1e-9) << i;
+    EXPECT_LE(std::abs(remaining[i]), kLsb_mps2 / 2 + 1e-12) << i;
+    EXPECT_FALSE(ofs["saturated"][i].get<bool>()) << i;
+    // Two's complement byte, as the thesis printed its own (0b11111101 = -3).
+    const auto byte = static_cast<uint8_t>(static_cast<int8_t>(reg));
+    std::string bits = "0b";
+    for (int k = 7; k >= 0; --k) bits += (byte >> k) & 1 ? '1' : '0';
+    EXPECT_EQ(ofs["register_bytes"][i], bits) << i;
+    option += (i ? "," : "") + std::to_string(reg);
+  }
+  EXPECT_EQ(ofs["option"], "--accel-offsets " + option);
+  // Each axis up, then down: x by pitch ±90, y by roll ±90, z level and upside down.
+  const std::pair<std::string, std::string> poses[3] = {{"0,90,0", "0,-90,0"}, {"90,0,0", "-90,0,0"}, {"0,0,0", "180,0,0"}};
+  constexpr double kMilliG = 9.80665e-3;
+  for (int i = 0; i < 3; ++i) {
+    SCOPED_TRACE("axis " + std::to_string(i));
+    const double with_registers = (mean_accel(poses[i].first, option)[i] + mean_accel(poses[i].second, option)[i]) / 2;
+    const double without = (mean_accel(poses[i].first, "0,0,0")[i] + mean_accel(poses[i].second, "0,0,0")[i]) / 2;
+    // Without: the emulator's bias (25, 40, 55 mg, thesis Table 3 read as up/down).
+    EXPECT_GT(std::abs(without), 20 * kMilliG);
+    // With: what the JSON predicts, within the fit's error, the die's warming over the 200 s of
+    // the calibration (0.4 mg/°C) and the noise of 400 readings (3 mg).
+    EXPECT_NEAR(with_registers, remaining[i], 3 * kMilliG) << "without " << without;
+    EXPECT_LT(std::abs(with_registers), 0.5 * 15.6 * kMilliG + 3 * kMilliG);
+  }
+}
+
 TEST(CalibrateFromRecording, AllThreeSensorsIntoOneFile) {
   const std::string rec = temp("all.imrec"), cal = temp("all.toml");
   imulab::testing::RigRecording recording;

@@ -2,6 +2,7 @@
 // numbers, units to SI, bad lines named by number; the rawlogs files when present.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "calib/csv_import.hpp"
@@ -54,6 +55,38 @@ TEST(CsvImport, ColumnNumbersUnitsAndNoHeader) {
   EXPECT_FALSE(parse_csv_unit("furlongs").ok());
 }
 
+TEST(CsvImport, ColumnNumbersDecideTheHeaderAndARateGivesTheTimes) {
+  // SisFall's rows: nine columns, the last ending in ';'. With x, y, z given
+  // by number the first row is data (its columns 1-3 are numbers), not a header.
+  CsvImportOptions o;
+  o.unit = CsvUnit::CountsPerG;
+  o.gain = 256;  // SisFall ADXL345: 13 bits over ±16 g = 1/256 g per count
+  o.columns = std::array<int, 3>{1, 2, 3};
+  o.sample_rate_hz = 200.0;
+  const std::string text = "   7,-255, -13,  -1;\r\n   6,-256, -11, -34;\r\n   0,-260,  -7, -63;\r\n";
+  auto r = parse_xyz_csv(text, "sisfall.txt", o);
+  ASSERT_TRUE(r.ok()) << r.error().to_string();
+  ASSERT_EQ(r->xyz.size(), 3u);
+  EXPECT_EQ(r->xyz[0], Vec3(7, -255, -13) * (9.80665 / 256));
+  EXPECT_EQ(r->column_names[0], "column 1");
+  EXPECT_EQ(r->t_s, (std::vector<double>{0.0, 0.005, 0.01}));
+  // A real header with the same numbers given is still a header.
+  auto h = parse_xyz_csv("ax,ay,az,note\n1,2,3,a\n", "h.csv", o);
+  ASSERT_TRUE(h.ok()) << h.error().to_string();
+  EXPECT_EQ(h->xyz.size(), 1u);
+  EXPECT_EQ(h->column_names[2], "az");
+  // A time column wins over the rate.
+  CsvImportOptions timed;
+  timed.sample_rate_hz = 50.0;
+  auto t = parse_xyz_csv("time,x,y,z\n2.5,1,2,3\n2.6,1,2,3\n", "t.csv", timed);
+  ASSERT_TRUE(t.ok()) << t.error().to_string();
+  EXPECT_EQ(t->t_s, (std::vector<double>{2.5, 2.6}));
+  timed.sample_rate_hz = 0.0;
+  auto bad = parse_xyz_csv("1,2,3\n", "r.csv", timed);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().to_string(), "r.csv: parse error: the sample rate must be above 0 Hz");
+}
+
 TEST(CsvImport, BadLinesAreNamedByNumber) {
   CsvImportOptions o;
   auto bad = parse_xyz_csv("x,y,z\n1,2,3\n4,five,6\n", "b.csv", o);
@@ -94,4 +127,27 @@ TEST(CsvImport, RawlogsFiles) {
   ASSERT_TRUE(r.ok()) << r.error().to_string();
   EXPECT_EQ(r->xyz.size(), 5084u);
   EXPECT_TRUE(r->t_s.empty());
+}
+
+TEST(CsvImport, RawlogsSisFallAccelerometerByColumnNumber) {
+  const std::string path = std::string(IMULAB_SHARED_DATA_DIR) + "/rawlogs/SisFall__D07_SA01_R01.txt";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path << " (../shared/data absent)";
+  // SisFall__Readme.txt: columns 1-3 the ADXL345 in counts, 13 bits over ±16 g,
+  // 200 Hz, no header and no time column.
+  CsvImportOptions o;
+  o.unit = CsvUnit::CountsPerG;
+  o.gain = 8192.0 / 32.0;
+  o.columns = std::array<int, 3>{1, 2, 3};
+  o.sample_rate_hz = 200.0;
+  auto s = load_xyz_csv(path, o);
+  ASSERT_TRUE(s.ok()) << s.error().to_string();
+  ASSERT_EQ(s->xyz.size(), 2400u);  // every line of the file: the first is data, not a header
+  EXPECT_EQ(s->xyz[0], Vec3(7, -255, -13) * (9.80665 / 256));
+  EXPECT_DOUBLE_EQ(s->t_s.back(), 2399.0 / 200.0);  // D07 lasts 12 s
+  // Known truth: a person sitting down and up slowly is mostly at rest, so
+  // the median |a| is 1 g (measured 1.015 g: the chip's own scale and bias).
+  std::vector<double> norms;
+  for (const auto& a : s->xyz) norms.push_back(a.norm() / 9.80665);
+  std::nth_element(norms.begin(), norms.begin() + norms.size() / 2, norms.end());
+  EXPECT_NEAR(norms[norms.size() / 2], 1.0, 0.03);
 }
