@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <sstream>
 
@@ -63,6 +64,49 @@ Result<Turn> parse_turn(const std::string& text) {
   if (!std::isfinite(t.rate_dps) || std::abs(t.rate_dps) > 2000.0) return bad("rate must be within ±2000 °/s");
   if (!std::isfinite(t.start_s) || t.start_s < 0.0) return bad("start time must be 0 s or later");
   return t;
+}
+
+// --wmm LAT,LON[,HEIGHT_M[,YEAR]]: a WGS84 place and a decimal year (default:
+// now, from the system clock) for WMM2025's declination.
+struct WmmSite {
+  double latitude_deg = 0.0, longitude_deg = 0.0, height_m = 0.0, decimal_year = 0.0;
+};
+
+double decimal_year_now() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  const int year = utc.tm_year + 1900;
+  const bool leap = (year % 4 == 0 && year % 100 != 0) || year % 400 == 0;
+  return year + (utc.tm_yday + (utc.tm_hour + utc.tm_min / 60.0) / 24.0) / (leap ? 366.0 : 365.0);
+}
+
+Result<WmmSite> parse_wmm_site(const std::string& text) {
+  std::vector<double> v;
+  std::istringstream in(text);
+  for (std::string field; std::getline(in, field, ',');) {
+    double x = 0.0;
+    std::istringstream f(field);
+    if (!(f >> x) || !(f >> std::ws).eof() || !std::isfinite(x)) {
+      v.clear();
+      break;
+    }
+    v.push_back(x);
+  }
+  if (v.size() < 2 || v.size() > 4)
+    return make_error(ErrorKind::InvalidArgument, "--wmm '" + text +
+                                                      "' must be LAT,LON[,HEIGHT_M[,YEAR]] in degrees, metres and a "
+                                                      "decimal year, e.g. 40.41,-1.11,915,2026.0");
+  WmmSite site{v[0], v[1], v.size() > 2 ? v[2] : 0.0, v.size() > 3 ? v[3] : decimal_year_now()};
+  return site;
+}
+
+Result<double> wmm_site_declination(const std::string& text) {
+  IMULAB_TRY_ASSIGN(const WmmSite site, parse_wmm_site(text));
+  auto d = estimation::wmm_declination_deg(site.latitude_deg, site.longitude_deg, site.height_m / 1000.0,
+                                           site.decimal_year);
+  if (!d) return make_error(ErrorKind::InvalidArgument, "--wmm '" + text + "': " + d.error().to_string());
+  return d;
 }
 
 // Accepts one of `choices` written in any base CLI11 reads (0x1D, 29) and
@@ -277,8 +321,20 @@ void add_processing_options(CLI::App& cmd, ProcessingOptions& o) {
       ->check(CLI::Range(1e-6, 1.0))
       ->capture_default_str()
       ->group(group);
-  cmd.add_option("--declination", o.declination_deg,
-                 "Magnetic declination, degrees east positive (Teruel 2016: -0.233)")
+  auto* declination = cmd.add_option("--declination", o.declination_deg,
+                                     "Magnetic declination, degrees east positive (Teruel 2016: -0.233)")
+                           ->group(group);
+  cmd.add_option("--wmm", o.wmm_site,
+                 "Declination from WMM2025 (valid 2025.0-2030.0) at LAT,LON (degrees, WGS84), HEIGHT_M above the "
+                 "ellipsoid (default 0) and decimal YEAR (default now), e.g. 40.41,-1.11,915,2026.0")
+      ->type_name("LAT,LON[,HEIGHT_M[,YEAR]]")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            auto d = wmm_site_declination(text);
+            return d ? std::string() : d.error().message;
+          },
+          "LAT,LON[,HEIGHT_M[,YEAR]]"))
+      ->excludes(declination)
       ->group(group);
   cmd.add_flag("--gyro-rounding", o.gyro_rounding, "Round the integrated gyro angle each sample (thesis; harmful)")
       ->group(group);
@@ -323,6 +379,16 @@ Result<LoadedCalibration> load_calibration_option(const std::string& path) {
 
 double resolve_declination(const ProcessingOptions& o, const sim::StickConfig* emulated, const char* command) {
   if (o.declination_deg) return *o.declination_deg;
+  if (!o.wmm_site.empty()) {
+    auto d = wmm_site_declination(o.wmm_site);  // checked when the command line was read
+    if (d) {
+      std::fprintf(stderr, "imulab %s: declination %+.4f° from WMM2025 at %s: true headings\n", command, *d,
+                   o.wmm_site.c_str());
+      return *d;
+    }
+    std::fprintf(stderr, "imulab %s: %s: headings are magnetic\n", command, d.error().to_string().c_str());
+    return 0.0;
+  }
   if (emulated != nullptr) {
     const sim::Site& site = emulated->site;
     // The same model and inputs as the emulator's own field (src/sim/physics.cpp).

@@ -68,13 +68,14 @@ struct ProcessingOptions {
   double quantise_deg = 0.0;
   double alpha = estimation::LowPassParams{}.alpha;
   std::optional<double> declination_deg;
+  std::string wmm_site;  // --wmm LAT,LON[,HEIGHT_M[,YEAR]]: the declination from WMM2025 there
   bool gyro_rounding = false;
   std::string calibration_path;  // "" = none
   std::string fusion_filter;     // "" = no fused orientation
   std::string fusion_params_path;
 };
 // --method, --tilt-formula, --range, --quantise, --alpha, --declination,
-// --gyro-rounding, --calibration, --fusion, --fusion-params.
+// --wmm, --gyro-rounding, --calibration, --fusion, --fusion-params.
 void add_processing_options(CLI::App& cmd, ProcessingOptions& options);
 
 // --display S: seconds of sample time between lines, 0 = a line per sample.
@@ -88,8 +89,9 @@ struct LoadedCalibration {
 };
 Result<LoadedCalibration> load_calibration_option(const std::string& path);
 
-// --declination, else WMM2025 at the emulated site (when `emulated` is
-// given), else 0 (magnetic headings); says which on stderr.
+// --declination, else WMM2025 at --wmm's site, else WMM2025 at the emulated
+// site (when `emulated` is given), else 0 (magnetic headings); says which on
+// stderr. --wmm is checked when the command line is read (a usage error).
 double resolve_declination(const ProcessingOptions& options, const sim::StickConfig* emulated, const char* command);
 
 // The time each gyroscope sample stands for: the thesis loop's period when

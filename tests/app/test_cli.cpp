@@ -582,6 +582,70 @@ TEST(Run, ShowsTheProcessingsAnglesLiveAndAsJson) {
   EXPECT_NE(a.out.find("  123."), std::string::npos) << a.out;  // heading column
 }
 
+TEST(Angles, WmmOptionGivesTheDeclinationAtAPlaceAndDate) {
+  // The emulated site is Teruel, 915 m, 2026.0 (src/sim/physics.hpp): --wmm there gives the
+  // same declination and the true heading; elsewhere the heading moves by the difference of the
+  // two declinations (each printed on stderr), since the field is still Teruel's.
+  const std::vector<std::string> base{imulab_binary(), "angles", "--bus", "sim", "--ideal", "--accel-offsets", "0,0,0",
+                                      "--attitude", "0,0,123", "--count", "2", "--json"};
+  auto declination_of = [](const std::string& err) {
+    const auto at = err.find("declination ");
+    return at == std::string::npos ? NAN : std::stod(err.substr(at + 12));
+  };
+  auto teruel = run_command(with(base, {"--wmm", "40.412222,-1.106389,915,2026.0"}));
+  ASSERT_EQ(teruel.exit_code, 0) << teruel.err;
+  EXPECT_NE(teruel.err.find("from WMM2025 at 40.412222,-1.106389,915,2026.0: true headings"), std::string::npos)
+      << teruel.err;
+  EXPECT_NEAR(declination_of(teruel.err), 1.22, 0.005);  // as the emulated site's, Angles above
+  const double h_teruel = json::parse(split_lines(teruel.out).back())["heading_deg"].get<double>();
+  EXPECT_NEAR(h_teruel, 123.0, 0.5);
+  auto reykjavik = run_command(with(base, {"--wmm", "64.15,-21.94,0,2027.5"}));
+  ASSERT_EQ(reykjavik.exit_code, 0) << reykjavik.err;
+  const double d_reykjavik = declination_of(reykjavik.err);
+  EXPECT_LT(d_reykjavik, -5.0);  // Iceland: several degrees west
+  const double h_reykjavik = json::parse(split_lines(reykjavik.out).back())["heading_deg"].get<double>();
+  EXPECT_NEAR(h_reykjavik - h_teruel, d_reykjavik - declination_of(teruel.err), 1e-3);
+  // The thesis's 2016 is outside WMM2025: a usage error naming the model, as is a malformed place.
+  auto old = run_command(with(base, {"--wmm", "40.41,-1.11,915,2016.4"}));
+  EXPECT_EQ(old.exit_code, 2);
+  EXPECT_NE(old.err.find("WMM2025"), std::string::npos) << old.err;
+  auto bad = run_command(with(base, {"--wmm", "40.41"}));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("must be LAT,LON[,HEIGHT_M[,YEAR]]"), std::string::npos) << bad.err;
+  auto both = run_command(with(base, {"--wmm", "40.41,-1.11", "--declination", "1"}));
+  EXPECT_EQ(both.exit_code, 2) << both.err;
+}
+
+TEST(Angles, ThesisGyroRoundingLosesASlowTurnOnTheEmulatorEntirely) {
+  // Ideal stick, still for the thesis's 200 bias periods (20 s), then a turntable at 3 °/s about
+  // board z from the emulator's 25 s (the first line comes a little after its power-on): 0.3° per
+  // 0.1 s period, under the rounding's 0.5° (SPEC §4.7). From line 260 to line 300 (4 s, well
+  // inside the turn) the board turns 12° (truth); the rounded angle has not moved at all.
+  const std::vector<std::string> base{imulab_binary(), "angles", "--bus", "sim", "--ideal", "--method", "thesis",
+                                      "--turn", "z,3,25", "--count", "301", "--json"};
+  auto z_between = [](const std::string& out) -> double {
+    const auto lines = split_lines(out);
+    EXPECT_EQ(lines.size(), 301u);
+    if (lines.size() != 301u) return NAN;
+    const json a = json::parse(lines[260]), b = json::parse(lines[300]);
+    EXPECT_NEAR(b["t_s"].get<double>() - a["t_s"].get<double>(), 4.0, 1e-9);
+    return b["gyro_angle_deg"][2].get<double>() - a["gyro_angle_deg"][2].get<double>();
+  };
+  auto plain = run_command(base);
+  auto rounded = run_command(with(base, {"--gyro-rounding"}));
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  ASSERT_EQ(rounded.exit_code, 0) << rounded.err;
+  // Unrounded: 12°, to the ITG-3200's 1 LSB (1/14.375 °/s) over 4 s.
+  EXPECT_NEAR(z_between(plain.out), 12.0, 0.3);
+  EXPECT_EQ(z_between(rounded.out), 0.0);
+  EXPECT_EQ(json::parse(split_lines(rounded.out).back())["gyro_angle_deg"][2].get<double>(), 0.0);
+  // Faster than 5 °/s it does move, one whole degree a period: 8 °/s (0.8°) reads as 10 °/s.
+  auto fast = run_command({imulab_binary(), "angles", "--bus", "sim", "--ideal", "--method", "thesis", "--turn",
+                           "z,8,25", "--count", "301", "--json", "--gyro-rounding"});
+  ASSERT_EQ(fast.exit_code, 0) << fast.err;
+  EXPECT_EQ(z_between(fast.out), 40.0);  // truth 32°
+}
+
 TEST(Angles, TheCalibrationFileCorrectsTheHardAndSoftIron) {
   // Default stick (iron of thesis Tables 5-6), level, heading 0: the raw heading is bent by the
   // iron; the calibration from `calibrate mag` brings it back to the truth.
