@@ -197,7 +197,7 @@ TEST(SystemdUnit, ExecStartWithTheOptionsFilesValuesIsAcceptedByImulabRecord) {
 
 TEST(SystemdUnit, SystemdAnalyzeVerifyAcceptsTheUnit) {
   const char* tool = "/usr/bin/systemd-analyze";
-  if (::access(tool, X_OK) != 0) GTEST_SKIP() << "no " << tool << " (Debian package systemd)";
+  ASSERT_EQ(::access(tool, X_OK), 0) << "no " << tool << ": scripts/install-deps installs Debian's systemd";
   // verify checks that ExecStart's program exists: point it at the build's.
   const std::string dir = temp_dir("imulab_systemd_verify");
   std::string unit = slurp(IMULAB_UNIT_FILE);
@@ -215,7 +215,7 @@ TEST(SystemdUnit, SystemdAnalyzeVerifyAcceptsTheUnit) {
 
 TEST(SystemdUnit, SystemdSysusersCreatesTheUserInGroupI2c) {
   const char* tool = "/usr/bin/systemd-sysusers";
-  if (::access(tool, X_OK) != 0) GTEST_SKIP() << "no " << tool << " (Debian package systemd)";
+  ASSERT_EQ(::access(tool, X_OK), 0) << "no " << tool << ": scripts/install-deps installs Debian's systemd";
   // --dry-run into an empty root: what it would create on a fresh card.
   const std::string root = temp_dir("imulab_sysusers");
   fs::create_directories(root + "/etc");
