@@ -30,12 +30,25 @@ extern char** environ;
 
 namespace {
 
-std::string fresh_dir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/" + name + "." + std::to_string(::getpid());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+// A fresh directory for one test, removed with everything in it at the end.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& name)
+      : path_(::testing::TempDir() + "/" + name + "." + std::to_string(::getpid())) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const std::string& path() const { return path_; }
+  operator const std::string&() const { return path_; }
+  std::string operator+(const std::string& rest) const { return path_ + rest; }
+
+ private:
+  std::string path_;
+};
 
 std::vector<record::SampleRecord> samples_of(const std::string& path) {
   auto r = record::RecordingReader::open(path);
@@ -93,7 +106,7 @@ void expect_identical(const std::vector<record::SampleRecord>& got, const std::v
 }  // namespace
 
 TEST(RecordRotation, PartsConcatenatedEqualTheUnrotatedRecordingOfTheSameSeed) {
-  const std::string dir = fresh_dir("imulab_rotation");
+  const ScratchDir dir("imulab_rotation");
   const std::vector<std::string> common{imulab_binary(), "record", "--bus", "sim", "--seed", "11", "--turn",
                                         "z,30,2", "--duration", "20"};
   auto plain = common;
@@ -111,7 +124,7 @@ TEST(RecordRotation, PartsConcatenatedEqualTheUnrotatedRecordingOfTheSameSeed) {
   fs::create_directories(dir + "/t");
   auto t = run_command(by_time);
   ASSERT_EQ(t.exit_code, 0) << t.err;
-  EXPECT_NE(t.err.find("wrote 7 part(s) of " + dir + "/t/stick.imrec"), std::string::npos) << t.err;
+  EXPECT_NE(t.err.find("wrote 7 part(s) of " + dir.path() + "/t/stick.imrec"), std::string::npos) << t.err;
   size_t parts = 0;
   expect_identical(concatenated_parts(dir + "/t/stick.imrec", plain_reader->header(), &parts), truth);
   EXPECT_EQ(parts, 7u);  // [0,3) .. [18,20]
@@ -130,7 +143,7 @@ TEST(RecordRotation, PartsConcatenatedEqualTheUnrotatedRecordingOfTheSameSeed) {
 }
 
 TEST(RecordRotation, RetentionKeepsTheNewestPartsAcrossRuns) {
-  const std::string dir = fresh_dir("imulab_rotation_keep");
+  const ScratchDir dir("imulab_rotation_keep");
   const std::vector<std::string> argv{imulab_binary(), "record",          "--bus", "sim", "--duration", "12",
                                       "-o",            dir + "/s.imrec", "--rotate-interval", "2", "--keep-files", "4"};
   auto first = run_command(argv);
@@ -146,7 +159,7 @@ TEST(RecordRotation, RetentionKeepsTheNewestPartsAcrossRuns) {
 }
 
 TEST(RecordRotation, CtrlCClosesTheCurrentPartCleanlyWithDurationZero) {
-  const std::string dir = fresh_dir("imulab_rotation_sigint");
+  const ScratchDir dir("imulab_rotation_sigint");
   auto r = run_command({imulab_binary(), "record", "--bus", "sim", "--realtime", "--duration", "0", "-o",
                         dir + "/s.imrec", "--rotate-interval", "1"},
                        {}, 2500);
@@ -165,7 +178,7 @@ TEST(RecordRotation, CtrlCClosesTheCurrentPartCleanlyWithDurationZero) {
 // earlier parts are complete, the current one reads as cut up to its last
 // synced block, and a restart numbers on after it.
 TEST(RecordRotation, SigkillLeavesEarlierPartsCompleteAndTheCurrentOneRecoverable) {
-  const std::string dir = fresh_dir("imulab_rotation_sigkill");
+  const ScratchDir dir("imulab_rotation_sigkill");
   std::vector<std::string> argv{imulab_binary(), "record", "--bus", "sim", "--realtime", "--duration", "0",
                                 "-o", dir + "/s.imrec", "--rotate-interval", "1"};
   std::vector<char*> args;
@@ -222,7 +235,7 @@ TEST(RecordRotation, SigkillLeavesEarlierPartsCompleteAndTheCurrentOneRecoverabl
 }
 
 TEST(RecordRotation, BadCombinationsAreOneLineUsageErrors) {
-  const std::string dir = fresh_dir("imulab_rotation_usage");
+  const ScratchDir dir("imulab_rotation_usage");
   const std::vector<std::vector<std::string>> bad = {
       {"--keep-files", "3"},
       {"--rotate-size", "1", "--overwrite"},
@@ -239,7 +252,7 @@ TEST(RecordRotation, BadCombinationsAreOneLineUsageErrors) {
     EXPECT_NE(r.err.find(extra[0]), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir + "/x.imrec"));
   }
-  EXPECT_TRUE(fs::is_empty(dir));
+  EXPECT_TRUE(fs::is_empty(dir.path()));
   auto help = run_command({imulab_binary(), "record", "--help"});
   EXPECT_EQ(help.exit_code, 0);
   for (const char* flag : {"--rotate-size", "--rotate-interval", "--keep-files", "--keep-size", "until Ctrl-C"})

@@ -119,12 +119,25 @@ std::vector<std::string> expand_exec_start(const std::string& line, const std::m
   return argv;
 }
 
-std::string temp_dir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/" + name + "." + std::to_string(::getpid());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+// A fresh directory for one test, removed with everything in it at the end.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& name)
+      : path_(::testing::TempDir() + "/" + name + "." + std::to_string(::getpid())) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const std::string& path() const { return path_; }
+  operator const std::string&() const { return path_; }
+  std::string operator+(const std::string& rest) const { return path_ + rest; }
+
+ private:
+  std::string path_;
+};
 
 }  // namespace
 
@@ -166,7 +179,7 @@ TEST(SystemdUnit, ExecStartWithTheOptionsFilesValuesIsAcceptedByImulabRecord) {
   // What differs here from a Pi: no stick on an I2C adapter (the emulator,
   // paced by the wall clock so the SCHED_FIFO loop sleeps between periods),
   // and a writable folder instead of /var/lib/imulab.
-  const std::string dir = temp_dir("imulab_systemd_exec");
+  const ScratchDir dir("imulab_systemd_exec");
   ASSERT_EQ(env.at("IMULAB_BUS"), "auto");
   env["IMULAB_BUS"] = "sim";
   env["IMULAB_OUTPUT"] = dir + "/" + fs::path(env.at("IMULAB_OUTPUT")).filename().string();
@@ -199,7 +212,7 @@ TEST(SystemdUnit, SystemdAnalyzeVerifyAcceptsTheUnit) {
   const char* tool = "/usr/bin/systemd-analyze";
   ASSERT_EQ(::access(tool, X_OK), 0) << "no " << tool << ": scripts/install-deps installs Debian's systemd";
   // verify checks that ExecStart's program exists: point it at the build's.
-  const std::string dir = temp_dir("imulab_systemd_verify");
+  const ScratchDir dir("imulab_systemd_verify");
   std::string unit = slurp(IMULAB_UNIT_FILE);
   const auto at = unit.find(IMULAB_INSTALLED_BIN);
   ASSERT_NE(at, std::string::npos);
@@ -217,9 +230,9 @@ TEST(SystemdUnit, SystemdSysusersCreatesTheUserInGroupI2c) {
   const char* tool = "/usr/bin/systemd-sysusers";
   ASSERT_EQ(::access(tool, X_OK), 0) << "no " << tool << ": scripts/install-deps installs Debian's systemd";
   // --dry-run into an empty root: what it would create on a fresh card.
-  const std::string root = temp_dir("imulab_sysusers");
+  const ScratchDir root("imulab_sysusers");
   fs::create_directories(root + "/etc");
-  auto r = run_command({tool, "--dry-run", "--root=" + root, IMULAB_SYSUSERS_FILE});
+  auto r = run_command({tool, "--dry-run", "--root=" + root.path(), IMULAB_SYSUSERS_FILE});
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const std::string said = r.out + r.err;
   EXPECT_NE(said.find("Creating user 'imulab'"), std::string::npos) << said;
