@@ -62,7 +62,11 @@ try {
   const page = await openPage(browser, url, failures);
   await page.goto(fragment ? `${url}#${fragment}` : url, { waitUntil: "load" });
   await page.waitForFunction(() => window.imulabServe && window.imulabServe.state.frames > 10, null, { timeout: 20000 });
-  await sleep(warmup * 1000);  // the page's first frames (three.js shader compiles, uPlot set-up) are not the steady state
+  // The page's first frames (three.js shader compiles, uPlot set-up) are not the steady
+  // state: both 3D views' first renders (the compiles: seconds with SwiftShader on a loaded
+  // machine, and in a worker they do not hold up the page, so they must be waited for), then the warm-up.
+  await page.waitForFunction(() => window.imulabServe.view.renders >= 2 && window.imulabServe.mag.sphere.renders >= 2, null, { timeout: 60000, polling: 100 });
+  await sleep(warmup * 1000);
   // Where the page's time goes: Chromium's own counters of its main thread
   // (DevTools protocol, Performance.getMetrics: cumulative seconds).
   const cdp = await page.context().newCDPSession(page);
