@@ -1,10 +1,12 @@
 // End-to-end: imulab record / run --bus iio on a constructed sysfs tree
-// whose device nodes hold the buffered scans of the emulated stick as the
+// whose device nodes (regular files, and a FIFO) hold the buffered scans of the emulated stick as the
 // i2c drivers read it (the truth): the recording must hold those samples
 // (raw counts and times exact, SI values to rounding), say in its header
 // that the kernel's drivers were the source, and go through the same
 // processing as any recording (replay prints what record --angles-out did).
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -44,7 +46,11 @@ struct Filled {
   Emulated em;
   Tree tree;
   std::vector<devices::VectorSample> accel, mag, gyro;
-  explicit Filled(int n) {
+  int fifo_fd = -1;  // the gyroscope's node as a FIFO: this end held open while the recorder reads
+  ~Filled() {
+    if (fifo_fd >= 0) ::close(fifo_fd);
+  }
+  explicit Filled(int n, bool gyro_fifo = false) {
     tree.device("iio:device0", "adxl345", "accel", em.accel_scale());
     tree.device("iio:device1", "itg3200", "anglvel", em.gyro_scale());
     tree.device("iio:device2", "hmc5883l", "magn", em.mag_scale_gauss());
@@ -64,7 +70,19 @@ struct Filled {
       append_scan_le(g, gyro.back().raw, gyro.back().t.count());
     }
     append_file(tree.paths.dev_root + "/iio:device0", a.data(), a.size());
-    append_file(tree.paths.dev_root + "/iio:device1", g.data(), g.size());
+    if (gyro_fifo) {
+      // A character device delivers scans as they come and never ends: a FIFO
+      // that this process keeps open (O_RDWR: no reader needed yet), so the
+      // recorder reads the scans, then EAGAIN rather than end of file.
+      const std::string node = tree.paths.dev_root + "/iio:device1";
+      fs::remove(node);
+      if (::mkfifo(node.c_str(), 0600) != 0) throw std::runtime_error("mkfifo " + node);
+      fifo_fd = ::open(node.c_str(), O_RDWR | O_NONBLOCK);
+      if (fifo_fd < 0 || ::write(fifo_fd, g.data(), g.size()) != static_cast<ssize_t>(g.size()))
+        throw std::runtime_error("cannot fill the FIFO " + node);
+    } else {
+      append_file(tree.paths.dev_root + "/iio:device1", g.data(), g.size());
+    }
     append_file(tree.paths.dev_root + "/iio:device2", m.data(), m.size());
   }
   std::vector<std::string> args() const {
@@ -85,7 +103,7 @@ void expect_samples(const std::vector<record::SampleRecord>& got, const std::vec
 }  // namespace
 
 TEST(IioRecord, BufferedRecordingHoldsTheSamplesThatFilledTheDevicesAndReplaysThroughTheSameProcessing) {
-  Filled f(30);
+  Filled f(30, /*gyro_fifo=*/true);
   const std::string out = f.tree.root.string() + "/iio.imrec";
   const std::string live = f.tree.root.string() + "/live.jsonl";
   std::vector<std::string> argv{imulab_binary(), "record", "-o", out, "--duration", "0.5", "--iio-buffered",
