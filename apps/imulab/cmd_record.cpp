@@ -11,6 +11,8 @@
 #include <functional>
 #include <thread>
 
+#include <fmt/format.h>
+
 #include "commands.hpp"
 #include "iio/iio.hpp"
 #include "mqtt/stream.hpp"
@@ -35,6 +37,7 @@ namespace {
 struct LoopOptions {
   double duration_s = 10.0;
   bool thesis_loop = false;
+  std::optional<double> period_s;  // --period; default: the schedule's (2.5 ms multi-rate, 0.1 s thesis)
   std::optional<int> fifo_priority;
   bool lock_memory = false;
   std::vector<int> cpus;
@@ -86,8 +89,10 @@ struct RunOptions {
   std::string publish;  // mqtt://HOST[:PORT]/TOPIC, "" = none
 };
 
-runtime::AcquisitionConfig loop_config(bool thesis_loop) {
-  return thesis_loop ? runtime::AcquisitionConfig::thesis() : runtime::AcquisitionConfig{};
+runtime::AcquisitionConfig loop_config(const LoopOptions& o) {
+  runtime::AcquisitionConfig c = o.thesis_loop ? runtime::AcquisitionConfig::thesis() : runtime::AcquisitionConfig{};
+  if (o.period_s) c.base_period = from_seconds(*o.period_s);
+  return c;
 }
 
 // The chips a loop command reads: through the i2c drivers (a /dev/i2c-N or
@@ -129,9 +134,9 @@ class LoopSource {
     if (!in.iio)
       acquisition_.emplace(runtime::AcquisitionDevices{in.stick->accel(), in.stick->gyro(), in.stick->hmc5883l(),
                                                        in.stick->qmc5883l()},
-                           in.clock(), ring, loop_config(o.thesis_loop));
+                           in.clock(), ring, loop_config(o));
   }
-  Nanos period() const { return loop_config(o_.thesis_loop).base_period; }
+  Nanos period() const { return loop_config(o_).base_period; }
 
   Status initialise() {
     if (acquisition_) return acquisition_->initialise();
@@ -193,6 +198,12 @@ class LoopSource {
     }
     if (o_.iio_buffered)
       for (auto& s : in_.iio->sensors) (void)s.stop_buffer();
+  }
+
+  // The i2c acquisition's own counters of a sensor (saturation, retries,
+  // reconfigurations); nullptr for IIO input or a sensor that is not there.
+  const runtime::SensorCounters* acquisition_counters(devices::SensorId sensor) const {
+    return acquisition_ && acquisition_->present(sensor) ? &acquisition_->counters()[sensor] : nullptr;
   }
 
   // Samples pushed, dropped (ring full) and read errors of a sensor that is there.
@@ -273,6 +284,9 @@ Result<runtime::LoopSummary> run_loop(LoopInput& in, const LoopOptions& o, const
   auto summary = executor.run(task);
   drain.stop();
   if (stream != nullptr) stream->set_loop_counts({});  // `live` ends here
+  if (!summary && o.period_s && !o.thesis_loop && summary.error().kind == ErrorKind::InvalidArgument)
+    summary.error().message += " (--period " + fmt::format("{}", *o.period_s) +
+                               ": --thesis-loop reads every chip once per period instead)";
   if (!summary) {
     if (stream != nullptr) stream->finish();
     return summary;
@@ -286,9 +300,14 @@ Result<runtime::LoopSummary> run_loop(LoopInput& in, const LoopOptions& o, const
   for (auto sensor : devices::kAllSensors) {
     const auto sc = source.counts(sensor);
     if (!sc) continue;
-    std::fprintf(stderr, "imulab %s: %s: %llu samples, %llu dropped, %llu errors\n", command,
+    std::string health;
+    if (const runtime::SensorCounters* a = source.acquisition_counters(sensor))
+      health = fmt::format(", {} saturated, {} retried, {} reconfigurations", a->saturated, a->retries,
+                           a->reconfigurations);
+    std::fprintf(stderr, "imulab %s: %s: %llu samples, %llu dropped, %llu errors%s\n", command,
                  devices::sensor_name(sensor), static_cast<unsigned long long>(sc->samples),
-                 static_cast<unsigned long long>(sc->dropped), static_cast<unsigned long long>(sc->errors));
+                 static_cast<unsigned long long>(sc->dropped), static_cast<unsigned long long>(sc->errors),
+                 health.c_str());
     totals.sensors[devices::sensor_index(sensor)] = *sc;
   }
   if (stream != nullptr) stream->finish(totals);
@@ -350,7 +369,9 @@ record::Header make_header(LoopInput& in, const LoopOptions& loop, const std::op
     h.calibration_id = calibration->id;
     h.calibration_toml = calibration->toml;
   }
-  h.extra.emplace_back(replay::kScheduleKey, replay::schedule_name(loop_config(loop.thesis_loop).schedule));
+  const runtime::AcquisitionConfig ac = loop_config(loop);
+  h.extra.emplace_back(replay::kScheduleKey, replay::schedule_name(ac.schedule));
+  h.extra.emplace_back(replay::kPeriodKey, fmt::format("{}", to_seconds(ac.base_period)));
   if (in.iio) {
     // The kernel owns the chips: no register snapshot and no identification
     // registers (the driver checked them when it bound); the source says so.
@@ -574,7 +595,12 @@ void add_loop_options(CLI::App& cmd, LoopOptions& o, BusOptions& bus) {
                                          },
                                          "", "0 or >= 0.01"))
       ->capture_default_str();
-  cmd.add_flag("--thesis-loop", o.thesis_loop, "The thesis's single 0.1 s loop reading all three chips");
+  cmd.add_flag("--thesis-loop", o.thesis_loop, "The thesis's loop: every chip read once each period (0.1 s unless --period)");
+  cmd.add_option("--period", o.period_s,
+                 "Loop period in seconds (default 0.0025: each chip read when its sample is due, at most half its "
+                 "output period; with --thesis-loop 0.1, as the thesis)")
+      ->check(CLI::Range(0.0005, 10.0))
+      ->type_name("S");
   cmd.add_flag("--realtime", bus.realtime, "Emulator paced by the wall clock (default: virtual time)");
   cmd.add_option("--fifo-priority", o.fifo_priority, "SCHED_FIFO priority 1..99 for the loop (warns if refused)")
       ->check(CLI::Range(1, 99))

@@ -407,12 +407,11 @@ double resolve_declination(const ProcessingOptions& o, const sim::StickConfig* e
 }
 
 Result<double> gyro_sample_period_s(const record::Header& h) {
-  const runtime::AcquisitionConfig thesis = runtime::AcquisitionConfig::thesis();
-  IMULAB_TRY_ASSIGN(const std::optional<runtime::Schedule> schedule, replay::recorded_schedule(h));
-  if (schedule == thesis.schedule) return to_seconds(thesis.base_period);
+  IMULAB_TRY_ASSIGN(const runtime::AcquisitionConfig loop, replay::recorded_loop(h));
+  if (loop.schedule == runtime::Schedule::EveryCycle) return to_seconds(loop.base_period);
   const record::ChipInfo* gyro = h.chip(record::SensorId::Gyro);
   // No gyroscope (or no rate recorded): the period is never used; keep it valid.
-  return gyro != nullptr && gyro->output_rate_hz > 0.0 ? 1.0 / gyro->output_rate_hz : to_seconds(thesis.base_period);
+  return gyro != nullptr && gyro->output_rate_hz > 0.0 ? 1.0 / gyro->output_rate_hz : to_seconds(loop.base_period);
 }
 
 Result<processing::Processor> make_processor(const ProcessingOptions& o, double gyro_period_s,

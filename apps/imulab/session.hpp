@@ -94,10 +94,11 @@ Result<LoadedCalibration> load_calibration_option(const std::string& path);
 // stderr. --wmm is checked when the command line is read (a usage error).
 double resolve_declination(const ProcessingOptions& options, const sim::StickConfig* emulated, const char* command);
 
-// The time each gyroscope sample stands for: the thesis loop's period when
-// the header's acquisition_schedule (replay::recorded_schedule) is "thesis",
-// else the chip's output period (see processing::Options::gyro_period_s).
-// An unknown schedule is an error naming it.
+// The time each gyroscope sample stands for: the loop's period when the
+// recording's loop (replay::recorded_loop) read every chip each cycle (the
+// thesis loop), else the chip's output period (see
+// processing::Options::gyro_period_s). An unknown schedule or a bad period
+// is an error naming it.
 Result<double> gyro_sample_period_s(const record::Header& header);
 
 // The Processor the options describe. Live loops and replay both take

@@ -124,14 +124,30 @@ Result<std::optional<runtime::Schedule>> recorded_schedule(const record::Header&
   return std::optional<runtime::Schedule>();
 }
 
+Result<runtime::AcquisitionConfig> recorded_loop(const record::Header& header) {
+  IMULAB_TRY_ASSIGN(const std::optional<runtime::Schedule> schedule, recorded_schedule(header));
+  runtime::AcquisitionConfig loop = acquisition_config(schedule.value_or(runtime::Schedule::WhenDue));
+  for (const auto& [key, value] : header.extra) {
+    if (key != kPeriodKey) continue;
+    char* end = nullptr;
+    const double period_s = std::strtod(value.c_str(), &end);
+    if (value.empty() || end != value.c_str() + value.size() || !(period_s > 0.0 && period_s <= 3600.0))
+      return make_error(ErrorKind::Parse, std::string("recording header: ") + kPeriodKey + ": '" + value +
+                                              "' is not a period in seconds (0, 3600]");
+    loop.base_period = from_seconds(period_s);
+  }
+  return loop;
+}
+
 Result<Reacquired> reacquire(const record::Header& header, const std::vector<devices::SensorSample>& recorded,
                              const ReacquireOptions& options) {
-  IMULAB_TRY_ASSIGN(const std::optional<runtime::Schedule> made_with, recorded_schedule(header));
-  const runtime::Schedule schedule = options.schedule.value_or(made_with.value_or(runtime::Schedule::WhenDue));
-  const runtime::AcquisitionConfig ac = acquisition_config(schedule);
+  IMULAB_TRY_ASSIGN(const std::optional<runtime::Schedule> named, recorded_schedule(header));
+  IMULAB_TRY_ASSIGN(const runtime::AcquisitionConfig made_with, recorded_loop(header));
+  const bool other_schedule = options.schedule && *options.schedule != made_with.schedule;
+  const runtime::AcquisitionConfig ac = other_schedule ? acquisition_config(*options.schedule) : made_with;
   // The period of the recording's loop, whose cycles are where its samples
   // were read; when the header does not name it, the replay's.
-  const Nanos recording_poll = acquisition_config(made_with.value_or(schedule)).base_period;
+  const Nanos recording_poll = named ? made_with.base_period : ac.base_period;
   IMULAB_TRY_ASSIGN(auto replay, ReplayBus::create(header, recorded, recording_poll));
   VirtualClock& clock = replay->clock();
 
@@ -226,7 +242,7 @@ Result<Reacquired> reacquire(const record::Header& header, const std::vector<dev
     if (fifo_now != fifo_then && replay->recorded(SensorId::Accel) > 0)
       out.notes.push_back(std::string("accelerometer: recorded ") + (fifo_then ? "through" : "without") +
                           " its FIFO, replayed " + (fifo_now ? "through" : "without") + " it (schedule " +
-                          schedule_name(schedule) + "): the from-FIFO flags and time stamps differ");
+                          schedule_name(ac.schedule) + "): the from-FIFO flags and time stamps differ");
   }
   for (SensorId s : devices::kAllSensors) {
     if (replay->has(s)) note_read_back(*replay, s, recorded, out);

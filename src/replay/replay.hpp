@@ -24,6 +24,13 @@ Result<runtime::Schedule> parse_schedule(const std::string& name);
 // The schedule the header's extra names; std::nullopt when it names none.
 // An error (naming the key and value) when it names an unknown one.
 Result<std::optional<runtime::Schedule>> recorded_schedule(const record::Header& header);
+// Header `extra` key with the loop's period in seconds (`--period`). Older
+// recordings lack it: their period is the schedule's default.
+inline constexpr const char* kPeriodKey = "acquisition_period_s";
+// The schedule (default multi-rate) and period the recording's loop ran
+// with. An error (naming key and value) for an unknown schedule or a period
+// that is not a positive number of seconds.
+Result<runtime::AcquisitionConfig> recorded_loop(const record::Header& header);
 
 struct ReacquireOptions {
   std::optional<runtime::Schedule> schedule;  // default: the header's extra

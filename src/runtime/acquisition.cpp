@@ -1,6 +1,7 @@
 #include "runtime/acquisition.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <string>
 
 namespace imulab::runtime {
@@ -11,7 +12,11 @@ namespace {
 
 constexpr std::array<SensorId, kSensorCount> kSensors{SensorId::Accel, SensorId::Gyro, SensorId::Mag};
 
-std::string ms(Nanos d) { return std::to_string(to_seconds(d) * 1e3) + " ms"; }
+std::string ms(Nanos d) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g ms", to_seconds(d) * 1e3);
+  return text;
+}
 
 }  // namespace
 
@@ -80,6 +85,15 @@ Status Acquisition::initialise() {
                               devices::sensor_name(s) + "'s output period " + ms(st.period) +
                               ": samples would be overwritten before they are read");
       }
+      // The ADXL345's FIFO holds 32 samples (datasheet p. 21); in stream
+      // mode the oldest are overwritten, so drain it within half its span.
+      if (st.present && buffered && config_.base_period * 2 > st.period * adxl345::kFifoDepth) {
+        return make_error(ErrorKind::InvalidArgument,
+                          std::string("base period ") + ms(config_.base_period) + " is more than half the " +
+                              std::to_string(adxl345::kFifoDepth) + " samples the " + devices::sensor_name(s) +
+                              "'s FIFO holds (" + ms(st.period * adxl345::kFifoDepth) +
+                              "): samples would be overwritten before they are read");
+      }
     }
   }
   const Nanos now = clock_.now();
@@ -91,6 +105,7 @@ void Acquisition::note_error(SensorId s, const Error& e) {
   SensorCounters& k = c(s);
   ++k.errors;
   k.last_error = ErrorNote{e.kind, e.errno_value, e.reg};
+  state_[devices::sensor_index(s)].retry_pending = true;
   // Try again next cycle, behind the others (as after an empty poll).
   state_[devices::sensor_index(s)].next_due = clock_.now() + config_.base_period;
 }
@@ -111,6 +126,8 @@ void Acquisition::push(SensorId s, const VectorSample& v, std::optional<double> 
   r.sample = v;
   r.temperature_c = temperature_c;
   SensorCounters& k = c(s);
+  k.reconfigurations = v.counters.reconfigurations;
+  if (v.saturated()) ++k.saturated;
   if (ring_.try_push(r)) {
     ++k.samples;
   } else {
@@ -283,6 +300,11 @@ bool Acquisition::service_mag() {
 }
 
 bool Acquisition::service(SensorId s) {
+  State& st = state_[devices::sensor_index(s)];
+  if (st.retry_pending) {
+    st.retry_pending = false;
+    ++c(s).retries;
+  }
   switch (s) {
     case SensorId::Accel: return service_accel();
     case SensorId::Gyro: return service_gyro();

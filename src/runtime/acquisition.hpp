@@ -103,6 +103,11 @@ struct SensorCounters {
   uint64_t polls = 0;          // ready-bit / FIFO-status reads
   uint64_t empty_polls = 0;    // ... that found nothing new
   uint64_t errors = 0;         // failed reads and re-checks (bus errors, config mismatches)
+  uint64_t retries = 0;        // polls that followed a failed one: a failure is retried
+                               // next cycle, never within the cycle (it would eat the budget)
+  uint64_t saturated = 0;      // pushed samples with an axis at the end of its range
+  uint64_t reconfigurations = 0;  // the driver's count (chip found reset, configured again)
+                                  // as of its newest sample
   uint64_t config_checks = 0;  // configuration registers re-read
   std::optional<ErrorNote> last_error;
 };
@@ -142,6 +147,7 @@ class Acquisition {
     bool grid_valid = false;
     Nanos grid{0};             // when the chip made its last sample read (estimate)
     Nanos last_empty_poll{0};  // start of the last poll that found nothing
+    bool retry_pending = false;  // the last poll or re-check failed
   };
   // Polls one sensor and pushes what it has; true when samples came.
   bool service(SensorId s);

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
@@ -361,6 +362,42 @@ TEST(Run, LiveLinesAtTheDisplayRateAndTheLoopStatistics) {
   EXPECT_NE(r.err.find("wake-up lateness (us)"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("skipped periods"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("accelerometer: 300 samples"), std::string::npos) << r.err;  // 100 Hz × 3 s
+  // The health of each sensor in the summary (a level board: nothing clipped, no fault).
+  EXPECT_NE(r.err.find("accelerometer: 300 samples, 0 dropped, 0 errors, 0 saturated, 0 retried, 0 reconfigurations"),
+            std::string::npos)
+      << r.err;
+}
+
+TEST(Run, PeriodSetsTheLoopPeriodAndRefusesOneThatWouldLoseSamples) {
+  // The thesis's loop at 0.05 s instead of 0.1 s: 2 s of it is 40 cycles, one sample of each
+  // fast chip per cycle.
+  auto thesis = run_command({imulab_binary(), "run", "--bus", "sim", "--thesis-loop", "--period", "0.05",
+                             "--duration", "2", "--display", "1", "--stats"});
+  ASSERT_EQ(thesis.exit_code, 0) << thesis.err;
+  EXPECT_NE(thesis.err.find("loop: period 50.000 ms, 40 cycles"), std::string::npos) << thesis.err;
+  EXPECT_NE(thesis.err.find("accelerometer: 40 samples"), std::string::npos) << thesis.err;
+  EXPECT_NE(thesis.err.find("gyroscope: 40 samples"), std::string::npos) << thesis.err;
+  // Multi-rate at 1 ms: every chip still at its own rate (100 Hz accelerometer).
+  auto fast =
+      run_command({imulab_binary(), "run", "--bus", "sim", "--period", "0.001", "--duration", "1", "--stats"});
+  ASSERT_EQ(fast.exit_code, 0) << fast.err;
+  // A cycle that drains the FIFO takes more than 1 ms of I2C at 100 kHz: the periods it
+  // covers are skipped and counted, never made up. Every period either ran or was skipped.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(fast.err, m, std::regex(R"(loop: period 1\.000 ms, (\d+) cycles)"))) << fast.err;
+  const int cycles = std::stoi(m[1]);
+  ASSERT_TRUE(std::regex_search(fast.err, m, std::regex(R"(skipped periods (\d+))"))) << fast.err;
+  EXPECT_NEAR(cycles + std::stoi(m[1]), 1000, 1) << fast.err;
+  EXPECT_NE(fast.err.find("accelerometer: 100 samples"), std::string::npos) << fast.err;
+  // Multi-rate at 0.1 s would leave 11 of every 12.5 gyroscope samples unread: refused, in
+  // one line that names the chip, its period and the way out.
+  auto slow = run_command({imulab_binary(), "run", "--bus", "sim", "--period", "0.1", "--duration", "1"});
+  EXPECT_EQ(slow.exit_code, 2) << slow.err;
+  EXPECT_NE(slow.err.find("gyroscope's output period 8 ms"), std::string::npos) << slow.err;
+  EXPECT_NE(slow.err.find("--thesis-loop reads every chip once per period"), std::string::npos) << slow.err;
+  auto zero = run_command({imulab_binary(), "run", "--bus", "sim", "--period", "0"});
+  EXPECT_EQ(zero.exit_code, 2) << zero.err;
+  EXPECT_NE(zero.err.find("--period"), std::string::npos) << zero.err;
 }
 
 TEST(RecordExport, CtrlCClosesTheRecordingCleanly) {
@@ -445,15 +482,17 @@ TEST(Replay, PrintsExactlyWhatTheLiveRunComputedForEachMethodWithAndWithoutCalib
     bool thesis_loop;
     double turn_start_s, duration_s;
     std::string fusion = "";
+    double period_s = 0.1;  // the thesis loop's --period
   } cases[] = {
       {"product", false, false, 15, 20}, {"product", true, false, 15, 20}, {"thesis", false, false, 15, 20},
       {"thesis", true, false, 15, 20},   {"thesis", true, true, 21, 26},  // 200 × 0.1 s of bias first
       {"product", true, false, 15, 20, "vqf"},
+      {"thesis", true, true, 15, 20, "", 0.05},  // the period travels in the header to the replay
   };
   const std::string dir = fresh_dir("imulab_replay_exact");
   for (const auto& c : cases) {
-    const std::string name =
-        c.method + (c.calibrated ? "_cal" : "") + (c.thesis_loop ? "_loop" : "") + (c.fusion.empty() ? "" : "_" + c.fusion);
+    const std::string name = c.method + (c.calibrated ? "_cal" : "") + (c.thesis_loop ? "_loop" : "") +
+                             (c.fusion.empty() ? "" : "_" + c.fusion) + (c.period_s != 0.1 ? "_50ms" : "");
     std::vector<std::string> processing{"--method", c.method, "--display", "0"};
     std::vector<std::string> fusion;
     if (!c.fusion.empty()) fusion = {"--fusion", c.fusion};
@@ -462,7 +501,7 @@ TEST(Replay, PrintsExactlyWhatTheLiveRunComputedForEachMethodWithAndWithoutCalib
     std::vector<std::string> rec{imulab_binary(), "record", "--bus", "sim", "-o", dir + "/" + name + ".imu",
                                  "--angles-out", dir + "/" + name + ".jsonl", "--duration",
                                  std::to_string(c.duration_s), "--turn", "z,40," + std::to_string(c.turn_start_s)};
-    if (c.thesis_loop) rec.push_back("--thesis-loop");
+    if (c.thesis_loop) rec = with(rec, {"--thesis-loop", "--period", std::to_string(c.period_s)});
     auto r = run_command(with(rec, processing));
     ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
     // Replay takes the calibration from the recording's header by default.
@@ -474,7 +513,7 @@ TEST(Replay, PrintsExactlyWhatTheLiveRunComputedForEachMethodWithAndWithoutCalib
     EXPECT_TRUE(p.out == live) << name << ": replay differs from the live run";
     const auto lines = split_lines(p.out);
     // Every sample of every sensor: 100 + 125 + 3 Hz, or each of the three every 0.1 s.
-    ASSERT_GT(lines.size(), c.thesis_loop ? 500u : 4000u) << name;
+    ASSERT_GT(lines.size(), c.thesis_loop ? size_t(2.0 * c.duration_s / c.period_s) : 4000u) << name;
     if (c.calibrated) {
       EXPECT_NE(p.err.find("calibration from the recording's header: cal.toml created "), std::string::npos) << p.err;
     }
@@ -488,7 +527,7 @@ TEST(Replay, PrintsExactlyWhatTheLiveRunComputedForEachMethodWithAndWithoutCalib
     // Left over: the bias change as the die warms, 5 °C·(1 − e^(−20 s/300 s)) = 0.32 °C at
     // 0.3 °/s/°C, ≤ 0.1 °/s over the ≤ 18.4 s integrated: ≤ 1.8° (0.2° more for noise); and
     // the samples catch the start and end of the turn to within one sample: rate · period.
-    const double period_s = c.thesis_loop ? 0.1 : 0.008;
+    const double period_s = c.thesis_loop ? c.period_s : 0.008;
     EXPECT_NEAR(last["gyro_angle_deg"][2].get<double>(), turned * 1.02, 2.0 + 40.0 * 1.02 * period_s) << name;
     EXPECT_NEAR(std::remainder(last["rotated_deg"].get<double>() + turned, 360.0), 0.0,
                 c.calibrated ? 2.0 : 45.0)  // uncorrected hard iron bends the heading by tens of degrees

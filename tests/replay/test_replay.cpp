@@ -332,6 +332,34 @@ TEST(ReplayErrors, AnUnknownScheduleInTheHeader) {
   EXPECT_NE(e.find("acquisition_schedule: schedule 'hourly'"), std::string::npos) << e;
 }
 
+TEST(ReplayErrors, APeriodInTheHeaderThatIsNotOne) {
+  for (const char* bad : {"", "fast", "0", "-0.1", "0.1s", "nan", "1e9"}) {
+    record::Header h = short_session().header;
+    h.extra.emplace_back(kPeriodKey, bad);
+    const std::string e = replay_error(h, short_session().samples);
+    EXPECT_NE(e.find(std::string("acquisition_period_s: '") + bad + "' is not a period in seconds"), std::string::npos)
+        << bad << ": " << e;
+  }
+}
+
+TEST(ReplayLoop, TheHeaderNamesTheScheduleAndPeriodOlderRecordingsGetTheDefaults) {
+  record::Header h;
+  auto none = recorded_loop(h);
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(none->schedule, runtime::Schedule::WhenDue);
+  EXPECT_EQ(none->base_period, runtime::AcquisitionConfig{}.base_period);
+  h.extra = {{kScheduleKey, schedule_name(runtime::Schedule::EveryCycle)}};
+  auto thesis = recorded_loop(h);
+  ASSERT_TRUE(thesis.ok());
+  EXPECT_EQ(thesis->base_period, Nanos(100'000'000));  // the thesis's 0.1 s
+  EXPECT_FALSE(thesis->accel_stream_fifo);
+  h.extra.emplace_back(kPeriodKey, "0.05");
+  auto set = recorded_loop(h);
+  ASSERT_TRUE(set.ok());
+  EXPECT_EQ(set->schedule, runtime::Schedule::EveryCycle);
+  EXPECT_EQ(set->base_period, Nanos(50'000'000));
+}
+
 TEST(ReplayTemperature, EveryTempOutCountComesBackExactly) {
   // The driver's conversion (PS §3.1) inverted: all 65536 counts.
   for (int raw = devices::itg3200::kRawMin; raw <= devices::itg3200::kRawMax; ++raw) {

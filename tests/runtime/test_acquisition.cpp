@@ -12,10 +12,12 @@
 #include <memory>
 #include <vector>
 
+#include "bus/fault_bus.hpp"
 #include "runtime/acquisition.hpp"
 #include "runtime/periodic_executor.hpp"
 #include "runtime/ring_writer.hpp"
 #include "runtime/stop_signal.hpp"
+#include "sim/physics.hpp"
 #include "sim/stick.hpp"
 
 using namespace imulab;
@@ -209,6 +211,71 @@ TEST_F(AcquisitionTest, ConfigurationErrorsNameWhatIsWrong) {
   EXPECT_NE(st.error().message.find("gyroscope"), std::string::npos) << st.error().message;
   Acquisition none({}, rig.clock, ring, {});
   EXPECT_FALSE(none.initialise().ok());
+}
+
+TEST_F(AcquisitionTest, AMultiRatePeriodMustDrainTheAccelerometerFifoWithinHalfItsSpan) {
+  // The ADXL345 alone, streaming at 100 Hz: its 32-sample FIFO spans 320 ms
+  // (datasheet p. 21), so a loop may wake as seldom as every 160 ms.
+  Rig rig(hmc5883l::OutputRate::k3Hz, adxl345::FifoMode::Stream);
+  AcquisitionDevices accel_only = rig.devices();
+  accel_only.gyro = nullptr;
+  accel_only.hmc5883l = nullptr;
+  SampleRing ring(64);
+  AcquisitionConfig cfg;
+  cfg.base_period = ms(160);
+  EXPECT_TRUE(Acquisition(accel_only, rig.clock, ring, cfg).initialise().ok());
+  cfg.base_period = ms(161);
+  auto st = Acquisition(accel_only, rig.clock, ring, cfg).initialise();
+  ASSERT_FALSE(st.ok());
+  EXPECT_EQ(st.error().kind, ErrorKind::InvalidArgument);
+  EXPECT_NE(st.error().message.find("32 samples the accelerometer's FIFO holds (320"), std::string::npos)
+      << st.error().message;
+}
+
+TEST_F(AcquisitionTest, FailedReadsAreRetriedNextCycleAndSaturatedSamplesCounted) {
+  // The ITG-3200 on a turntable at 2500 °/s about z, beyond its ±2000 °/s
+  // range (PS p. 7): the z output clips at 32767 counts (2279 °/s) and every
+  // sample is saturated. Three transfers to it fail (NACK) mid-run.
+  VirtualClock clock;
+  sim::StickConfig config;
+  config.accel_present = false;
+  config.mag_present = false;
+  sim::EmulatedStick stick(config, clock);
+  stick.physics().set_motion(
+      std::make_shared<sim::ConstantRotation>(Quat::Identity(), Vec3::UnitZ(), 2500.0 * M_PI / 180.0));
+  bus::FaultBus faulty(stick.bus());
+  itg3200::Itg3200 gyro(faulty, 0x68, clock);
+  ASSERT_TRUE(gyro.initialise().ok());
+  // The ready-bit polls (INT_STATUS, PS p. 27) fail; the configuration re-checks still pass.
+  faulty.add({.kind = bus::FaultRule::Kind::NackRegister, .address = 0x68, .reg = 0x1A, .skip = 40, .count = 3});
+  SampleRing ring(1024);
+  AcquisitionDevices devices;
+  devices.gyro = &gyro;
+  Acquisition acq(devices, clock, ring);
+  ASSERT_TRUE(acq.initialise().ok());
+  const Nanos start = clock.now();
+  for (int i = 1; i <= 400; ++i) {  // 1 s of 2.5 ms cycles, on absolute deadlines (reads take bus time)
+    clock.sleep_until(start + i * ms(5) / 2);
+    acq.cycle();
+  }
+  const SensorCounters& k = acq.counters()[SensorId::Gyro];
+  EXPECT_EQ(faulty.injected(), 3u);
+  EXPECT_EQ(k.errors, 3u);
+  EXPECT_EQ(k.retries, 3u);  // each failed poll was followed by one more, a cycle later
+  EXPECT_EQ(k.saturated, k.samples);
+  std::vector<Nanos> times;
+  for (devices::SensorSample s; ring.try_pop(s);) {
+    EXPECT_NE(s.sample.flags & kSaturatedZ, 0u);
+    EXPECT_EQ(s.sample.raw[2], 32767);
+    times.push_back(s.sample.t);
+  }
+  ASSERT_EQ(times.size(), k.samples);
+  // Every sample the chip made from its first (50 ms after power-on) to the
+  // end, less at most the three the failed polls let be overwritten.
+  const double made = to_seconds(times.back() - times.front()) / to_seconds(gyro.config().sample_period()) + 1.0;
+  EXPECT_LE(double(k.samples), std::round(made));
+  EXPECT_GE(double(k.samples), std::round(made) - 3.0);
+  EXPECT_GT(k.samples, 100u);
 }
 
 TEST_F(AcquisitionTest, AFullRingDropsAndCountsSamplesTheProducerNeverWaits) {
