@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
 
 #include "emulated_gyro_truth.hpp"
@@ -43,7 +44,8 @@ TEST(AllanCli, StaticRecordingGivesTheEmulatorsNoiseDensity) {
   const std::string path = recording("static60.imu", "60");
   // From τ = 0.3 s (≈ 10 DLPF time constants): with a minute of data the
   // default (1.5 s) leaves too few white-noise points for N to win over Q.
-  auto r = run_command({imulab_binary(), "allan", path, "--json", "--min-tau", "0.3"});
+  const std::string yaml = path + ".kalibr.yaml";
+  auto r = run_command({imulab_binary(), "allan", path, "--json", "--min-tau", "0.3", "--yaml", yaml});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["sensor"], "gyroscope");
@@ -63,6 +65,34 @@ TEST(AllanCli, StaticRecordingGivesTheEmulatorsNoiseDensity) {
         EXPECT_GT(p["high"].get<double>(), truth * 0.97) << axis["axis"];
       }
   }
+
+  // The Kalibr file carries, per sensor, the largest density over the axes (what a
+  // filter tuned by it must assume), in continuous-time SI units.
+  std::ifstream in(yaml);
+  std::stringstream text;
+  text << in.rdbuf();
+  const auto key = [&](const std::string& name) {
+    std::smatch m;
+    const std::string t = text.str();
+    EXPECT_TRUE(std::regex_search(t, m, std::regex(name + R"(: ([-+0-9.e]+))"))) << name << "\n" << t;
+    return m.empty() ? NAN : std::stod(m[1]);
+  };
+  double largest_n = 0.0, its_u = 0.0;
+  for (const auto& axis : j["axes"])
+    if (axis["terms"]["white_N"]["value"].get<double>() > largest_n) {
+      largest_n = axis["terms"]["white_N"]["value"].get<double>();
+      its_u = axis["terms"]["white_N"]["uncertainty"].get<double>();
+    }
+  EXPECT_NEAR(key("gyroscope_noise_density"), largest_n, 1e-6 * largest_n);
+  EXPECT_NEAR(key("gyroscope_noise_density"), truth, 3.0 * its_u);
+  EXPECT_NEAR(key("update_rate"), 125.0, 1e-9);
+  // The accelerometer: the emulator draws white noise of density ND over the ADXL345's
+  // bandwidth, ODR/2 (datasheet p. 14), once per 10 ms sample, and rounds to 256 LSB/g
+  // (±2 g, p. 3): N = sqrt(ND²·ODR/2·τ0 + LSB²/12·τ0). Its z axis is the noisiest,
+  // 1.5 mg/√Hz (src/sim/physics.cpp default_accel).
+  const double g = 9.80665, tau0 = 0.01, lsb = g / 256.0, nd_z = 1.5e-3 * g;
+  const double accel_truth = std::sqrt(nd_z * nd_z * 50.0 * tau0 + lsb * lsb / 12.0 * tau0);
+  EXPECT_NEAR(key("accelerometer_noise_density"), accel_truth, 0.05 * accel_truth);
 }
 
 TEST(AllanCli, YamlAndTextOutput) {
