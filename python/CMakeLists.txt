@@ -22,4 +22,10 @@ if(IMULAB_BUILD_TESTS)
     COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python.pytest PROPERTIES LABELS unit TIMEOUT 300
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;IMULAB_BIN=$<TARGET_FILE:imulab>;PYTHONDONTWRITEBYTECODE=1")
+  # The same suite against what `cmake --install` puts in a prefix.
+  add_test(NAME python.pytest_installed
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_installed.sh ${PROJECT_BINARY_DIR} ${Python_EXECUTABLE}
+            ${CMAKE_CURRENT_SOURCE_DIR}/tests ${CMAKE_CURRENT_BINARY_DIR}/installed_test)
+  set_tests_properties(python.pytest_installed PROPERTIES LABELS e2e TIMEOUT 300
+    ENVIRONMENT "IMULAB_BIN=$<TARGET_FILE:imulab>")
 endif()
