@@ -20,6 +20,7 @@
 #include "record/reader.hpp"
 #include "record/rotating_writer.hpp"
 #include "run_command.hpp"
+#include "scratch_dir.hpp"
 
 using imulab::testing::imulab_binary;
 using imulab::testing::run_command;
@@ -30,25 +31,7 @@ extern char** environ;
 
 namespace {
 
-// A fresh directory for one test, removed with everything in it at the end.
-class ScratchDir {
- public:
-  explicit ScratchDir(const std::string& name)
-      : path_(::testing::TempDir() + "/" + name + "." + std::to_string(::getpid())) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-  operator const std::string&() const { return path_; }
-  std::string operator+(const std::string& rest) const { return path_ + rest; }
-
- private:
-  std::string path_;
-};
+using imulab::testing::ScratchDir;
 
 std::vector<record::SampleRecord> samples_of(const std::string& path) {
   auto r = record::RecordingReader::open(path);
