@@ -33,6 +33,9 @@ struct AllanOptions {
 constexpr size_t kMinSamples = 100;
 constexpr double kMinDuration_s = 10.0;
 constexpr double kWindow_s = 1.0;
+// The longest step between two samples analysed as contiguous, in output
+// periods (4 lost reads in a row); a longer gap is refused.
+constexpr double kMaxGapPeriods = 5.0;
 
 // A recording is static when no 1 s mean of any axis differs from the
 // previous one by more than this (a turn of the rig at even 1 °/s for a
@@ -52,6 +55,10 @@ struct Series {
   std::array<std::vector<double>, 3> axis;
   double tau0_s = 0.0;
   double min_tau_s = 0.0;
+  // Warnings about the input, printed only when the analysis succeeds (a
+  // refused input is one line on stderr: the error).
+  std::vector<std::string> notes;
+  size_t saturated = 0;  // samples left out as clipped
 };
 
 // The chip's first-order low-pass time constant, when the header's register
@@ -92,30 +99,93 @@ Result<Series> load_series(const record::RecordingReader& reader, const std::str
                                   samples.size(), name, duration_s, kMinSamples, kMinDuration_s))
         .with_device(file);
   if (median_dt > 0.0 && std::abs(median_dt - s.tau0_s) > 0.01 * s.tau0_s)
-    std::fprintf(stderr, "imulab allan: %s: time stamps are %.6g s apart, the header's rate says %.6g s: using the rate\n",
-                 name, median_dt, s.tau0_s);
+    s.notes.push_back(fmt::format("{}: time stamps are {:.6g} s apart, the header's rate says {:.6g} s: using the rate",
+                                  name, median_dt, s.tau0_s));
+  // The overlapping estimator assumes one sample every τ0 (SP 1065 §5.2.4):
+  // time going back or standing still is a broken file, and a gap of more
+  // than kMaxGapPeriods output periods would splice two stretches of noise
+  // together at the wrong averaging times: both refused, naming the sample.
+  // A shorter gap (at most a few lost reads) is counted and the samples are
+  // analysed as contiguous.
   size_t gaps = 0;
-  for (size_t i = 1; i < samples.size(); ++i)
-    gaps += to_seconds(samples[i].sample.t - samples[i - 1].sample.t) > 1.5 * s.tau0_s;
+  for (size_t i = 1; i < samples.size(); ++i) {
+    const double t0 = to_seconds(samples[i - 1].sample.t), t1 = to_seconds(samples[i].sample.t);
+    const double step = t1 - t0;
+    if (step < 0.0)
+      return make_error(ErrorKind::InvalidArgument,
+                        fmt::format("{} sample {} (t = {:.6f} s) is before sample {} (t = {:.6f} s): time stamps out "
+                                    "of order",
+                                    name, i, t1, i - 1, t0))
+          .with_device(file);
+    if (step == 0.0)
+      return make_error(ErrorKind::InvalidArgument,
+                        fmt::format("{} sample {} has the same time as sample {} (t = {:.6f} s): a duplicated sample",
+                                    name, i, i - 1, t1))
+          .with_device(file);
+    if (step > kMaxGapPeriods * s.tau0_s)
+      return make_error(ErrorKind::InvalidArgument,
+                        fmt::format("{} sample {} (t = {:.6f} s) follows a gap of {:.4g} s ({:.0f} output periods; "
+                                    "more than {:.0f}): an Allan analysis needs uniform sampling, analyse the parts "
+                                    "apart",
+                                    name, i, t1, step, step / s.tau0_s, kMaxGapPeriods))
+          .with_device(file);
+    gaps += step > 1.5 * s.tau0_s;
+  }
   if (gaps > 0)
-    std::fprintf(stderr, "imulab allan: %s: %zu gap(s) in the time stamps (samples missing): analysed as contiguous\n",
-                 name, gaps);
-  for (size_t i = 0; i < samples.size(); ++i)
-    for (int a = 0; a < 3; ++a) {
-      const double v = samples[i].sample.value[a];
-      if (!std::isfinite(v))
+    s.notes.push_back(fmt::format("{}: {} short gap(s) in the time stamps (at most {:.0f} periods: samples missing): "
+                                  "analysed as contiguous",
+                                  name, gaps, kMaxGapPeriods));
+  // A clipped sample (the driver's saturation flag: an axis at the end of its
+  // range, its value the range's end, not the quantity) would put a false
+  // step into the averages: left out and counted, like a lost read; a run of
+  // them longer than a short gap is refused as one. An overflowed axis (NaN:
+  // the HMC5883L's -4096, value invalid) is refused outright.
+  std::vector<Nanos> kept_t;
+  size_t run = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const auto& smp = samples[i].sample;
+    for (int a = 0; a < 3; ++a)
+      if (!std::isfinite(smp.value[a]))
         return make_error(ErrorKind::InvalidArgument,
                           fmt::format("{} sample {} (t = {:.3f} s) axis {} overflowed: no Allan deviation across it", name,
-                                      i, to_seconds(samples[i].sample.t), "xyz"[a]))
+                                      i, to_seconds(smp.t), "xyz"[a]))
             .with_device(file);
-      s.axis[a].push_back(v);
+    if (smp.saturated()) {
+      ++s.saturated;
+      if (++run >= kMaxGapPeriods)
+        return make_error(ErrorKind::InvalidArgument,
+                          fmt::format("{} samples {} to {} (t = {:.3f} s) saturated: {} in a row left out would be "
+                                      "a gap of {} periods (more than {:.0f}), and an Allan analysis needs uniform "
+                                      "sampling",
+                                      name, i + 1 - run, i, to_seconds(smp.t), run, run + 1, kMaxGapPeriods))
+            .with_device(file);
+      continue;
     }
+    run = 0;
+    kept_t.push_back(smp.t);
+    for (int a = 0; a < 3; ++a) s.axis[a].push_back(smp.value[a]);
+  }
+  if (s.saturated > 0)
+    s.notes.push_back(fmt::format("{}: {} saturated sample(s) (an axis at the end of its range) left out", name,
+                                  s.saturated));
+  // A constant axis (a stuck chip, or a flat line written by something
+  // else): its Allan deviation is 0 at every τ, and a noise model fitted to
+  // zeros says nothing: refused rather than reported as a perfect sensor.
+  for (int a = 0; a < 3; ++a) {
+    const auto [lo, hi] = std::minmax_element(s.axis[a].begin(), s.axis[a].end());
+    if (*lo == *hi)
+      return make_error(ErrorKind::InvalidArgument,
+                        fmt::format("{} axis {} is constant (every one of its {} samples {:.6g} {}): a stuck chip, "
+                                    "no noise to analyse",
+                                    name, "xyz"[a], s.axis[a].size(), *lo, record::sensor_unit(sensor)))
+          .with_device(file);
+  }
   // Static: consecutive 1 s means.
   const auto per_window = std::max<size_t>(1, static_cast<size_t>(std::llround(kWindow_s / s.tau0_s)));
   const double threshold = motion_threshold(sensor);
   for (int a = 0; a < 3; ++a) {
     double previous = 0.0;
-    for (size_t w = 0; (w + 1) * per_window <= samples.size(); ++w) {
+    for (size_t w = 0; (w + 1) * per_window <= kept_t.size(); ++w) {
       double mean = 0.0;
       for (size_t i = w * per_window; i < (w + 1) * per_window; ++i) mean += s.axis[a][i];
       mean /= static_cast<double>(per_window);
@@ -124,7 +194,7 @@ Result<Series> load_series(const record::RecordingReader& reader, const std::str
                           fmt::format("not a static recording: the {} axis {} 1 s mean changed by {:.4g} {} at "
                                       "t = {:.1f} s (more than {:.4g} {}): record with the board at rest",
                                       name, "xyz"[a], mean - previous, record::sensor_unit(sensor),
-                                      to_seconds(samples[w * per_window].sample.t - samples[0].sample.t), threshold,
+                                      to_seconds(kept_t[w * per_window] - kept_t[0]), threshold,
                                       record::sensor_unit(sensor)))
             .with_device(file);
       previous = mean;
@@ -138,11 +208,19 @@ Result<Series> load_series(const record::RecordingReader& reader, const std::str
     const double filter_s = 100.0 * filter_time_constant_s(*chip);
     s.min_tau_s = std::min(filter_s, duration_s / 4.0 / 30.0);
     if (s.min_tau_s < filter_s)
-      std::fprintf(stderr,
-                   "imulab allan: %s: recording short for the low-pass filter: fit from tau %.3g s, not %.3g s "
-                   "(N a little low)\n",
-                   name, s.min_tau_s, filter_s);
+      s.notes.push_back(fmt::format("{}: recording short for the low-pass filter: fit from tau {:.3g} s, not {:.3g} s "
+                                    "(N a little low)",
+                                    name, s.min_tau_s, filter_s));
   }
+  // The fit needs points at τ ≥ min τ, and the longest τ is N/4 τ0.
+  const double max_tau_s = static_cast<double>(s.axis[0].size() / 4) * s.tau0_s;
+  if (s.min_tau_s > max_tau_s / 2.0)
+    return make_error(ErrorKind::InvalidArgument,
+                      fmt::format("{}: a fit from tau {:.4g} s needs a longer recording: its {} samples reach tau "
+                                  "{:.4g} s (N/4 sample periods), and a fit needs averaging times over at least a "
+                                  "factor of 2 up to that: record longer or lower --min-tau",
+                                  name, s.min_tau_s, s.axis[0].size(), max_tau_s))
+        .with_device(file);
   return s;
 }
 
@@ -227,11 +305,13 @@ int run_allan(const AllanOptions& o) {
   }
   auto reader = record::RecordingReader::open(o.file);
   if (!reader) return report_failure("allan", reader.error());
-  if (!reader->recovery().complete()) std::fprintf(stderr, "imulab allan: %s", reader->recovery().to_string().c_str());
   auto series = load_series(*reader, o.file, *sensor, o.min_tau_s);
   if (!series) return report_failure("allan", series.error());
   auto result = analyse(*series, o.points_per_decade);
   if (!result) return report_failure("allan", std::move(result.error()).with_device(o.file));
+  // The input's warnings once it is known to be usable (a refusal is one line).
+  if (!reader->recovery().complete()) std::fprintf(stderr, "imulab allan: %s", reader->recovery().to_string().c_str());
+  for (const auto& n : series->notes) std::fprintf(stderr, "imulab allan: %s\n", n.c_str());
 
   if (!o.yaml.empty()) {
     // Kalibr wants both sensors: the other one is analysed too when recorded.
@@ -247,6 +327,7 @@ int run_allan(const AllanOptions& o) {
         if (!os) return report_failure("allan", os.error());
         auto r = analyse(*os, o.points_per_decade);
         if (!r) return report_failure("allan", std::move(r.error()).with_device(o.file));
+        for (const auto& n : os->notes) std::fprintf(stderr, "imulab allan: %s\n", n.c_str());
         other = *r;
         if (s == record::SensorId::Gyro) rate_hz = 1.0 / os->tau0_s;
       }
@@ -296,7 +377,12 @@ void add_allan_command(CLI::App& app, int& exit_code) {
       "samples, 10 s) or not static: a 1 s mean of an axis moving by more than 0.5 °/s (gyroscope),\n"
       "0.2 m/s² (accelerometer) or 2 µT (magnetometer) from the one before. For the gyroscope the fit\n"
       "starts at 100 time constants of its low-pass filter (from the recorded DLPF_CFG): below that the\n"
-      "filter lowers the curve. Hours of recording resolve K and B; a minute resolves N.");
+      "filter lowers the curve. Hours of recording resolve K and B; a minute resolves N.\n"
+      "Refused, each as one line naming the sample: time stamps out of order or repeated, a gap of more\n"
+      "than 5 output periods (the estimator needs uniform sampling; shorter gaps are counted and\n"
+      "analysed as contiguous), an overflowed (NaN) axis, a constant axis (a stuck chip: its deviation\n"
+      "would be 0 and the fit meaningless), a --min-tau above half the longest averaging time.\n"
+      "Saturated samples (the driver's flag) are left out and counted; 5 in a row are a gap.");
   auto o = std::make_shared<AllanOptions>();
   cmd->add_option("file", o->file, "Recording made by imulab record")->required()->check(CLI::ExistingFile);
   cmd->add_option("--sensor", o->sensor, "gyroscope | accelerometer | magnetometer")->capture_default_str();

@@ -58,7 +58,14 @@ Result<calib::CsvData> load_csv(const Options& o, bool magnetic) {
   }
   if (!o.time_column.empty()) c.time_column = o.time_column;
   c.sample_rate_hz = o.rate_hz;
-  return calib::load_xyz_csv(o.from, c);
+  IMULAB_TRY_ASSIGN(auto data, calib::load_xyz_csv(o.from, c));
+  IMULAB_TRY(calib::check_magnitudes(data, o.from, o.unit));
+  if (data.saturated_rows > 0)
+    std::fprintf(stderr,
+                 "imulab calibrate: %s: %zu saturated row(s) (an axis at the end of the count range, first on line %zu) "
+                 "left out of the fit\n",
+                 o.from.c_str(), data.saturated_rows, data.first_saturated_line);
+  return data;
 }
 
 // A CSV names no chip: say so rather than guess one.
@@ -355,7 +362,12 @@ int run_calibrate(const Options& o) {
       auto in = live ? calibrate::live_gyro(*session, effective) : file_gyro(o, rec ? &*rec : nullptr);
       result = in ? fit_gyro(*in, file) : Result<nlohmann::json>(in.error());
     }
-    if (!result) return fail(result.error(), live);
+    if (!result) {
+      // A refused fit of a file names the file (the fits know only samples).
+      Error e = std::move(result).error();
+      if (!live && e.device.empty() && e.message.find(o.from) == std::string::npos) e.device = o.from;
+      return fail(e, live);
+    }
     if (sensors.size() == 1) {
       out = std::move(result).value();
     } else {

@@ -16,4 +16,4 @@ target_link_libraries(imulab_calib PUBLIC imulab_core imulab_estimation PRIVATE 
 # Calibration inputs from a recording (imulab record): the record format,
 # and the emulator's scenario for an emulated recording's site.
 add_library(imulab_calib_record STATIC recording_import.cpp)
-target_link_libraries(imulab_calib_record PUBLIC imulab_calib PRIVATE imulab_record imulab_sim)
+target_link_libraries(imulab_calib_record PUBLIC imulab_calib PRIVATE imulab_record imulab_sim fmt::fmt)

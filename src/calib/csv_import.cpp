@@ -12,6 +12,10 @@
 namespace imulab::calib {
 namespace {
 
+// |counts| at or beyond which a 16-bit reading is clipped: 32767 and -32768
+// are the ends of an int16; -32767 is what most loggers write for the negative clip.
+constexpr double kSaturatedCounts = 32767.0;
+
 Error csv_error(const std::string& source, size_t line, const std::string& what) {
   Error e = make_error(ErrorKind::Parse, line ? "line " + std::to_string(line) + ": " + what : what);
   e.device = source;
@@ -111,6 +115,7 @@ Result<CsvData> parse_xyz_csv(const std::string& text, const std::string& src, c
   std::array<int, 3> col{};  // 0-based
   int time_col = -1;
   size_t width = 0;
+  size_t last_data_line = 0;
   while (std::getline(in, line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -213,16 +218,74 @@ Result<CsvData> parse_xyz_csv(const std::string& text, const std::string& src, c
     if (time_col >= 0) {
       const auto tv = to_number(fields[static_cast<size_t>(time_col)]);
       if (!tv) return csv_error(src, line_no, "the time column is not a number: '" + fields[static_cast<size_t>(time_col)] + "'");
-      out.t_s.push_back(*tv);
+      // Rest detection and the fits take the rows in order: time going back
+      // or standing still is a broken or edited file, refused.
+      if (!out.t_s.empty() && *tv <= out.t_s.back()) {
+        std::ostringstream m;
+        m.precision(9);
+        m << "time " << *tv << " s " << (*tv < out.t_s.back() ? "is before" : "is the same time as")
+          << " the previous row's " << out.t_s.back() << " s (line " << last_data_line << "): time stamps "
+          << (*tv < out.t_s.back() ? "out of order" : "duplicated");
+        return csv_error(src, line_no, m.str());
+      }
     }
+    // A count at the end of the 16-bit range is a clipped reading (a real
+    // log's ±32767 of a saturated gyro or accelerometer), not the quantity:
+    // the row is left out (a fit through it would be pulled towards the
+    // clip) and counted.
+    if (counts && o.exclude_saturated) {
+      bool clipped = false;
+      for (int a = 0; a < 3; ++a) {
+        const double raw = v[a] / factor;
+        clipped = clipped || raw >= kSaturatedCounts || raw <= -kSaturatedCounts ||
+                  (o.full_scale_counts > 0 && std::abs(raw) >= o.full_scale_counts);
+      }
+      if (clipped) {
+        if (out.saturated_rows++ == 0) out.first_saturated_line = line_no;
+        continue;
+      }
+    }
+    if (time_col >= 0) out.t_s.push_back(*to_number(fields[static_cast<size_t>(time_col)]));
+    out.data_lines.push_back(line_no);
+    last_data_line = line_no;
     out.xyz.push_back(v);
   }
-  if (out.xyz.empty()) return csv_error(src, 0, "no data rows");
+  if (out.xyz.empty())
+    return csv_error(src, 0, out.saturated_rows ? "every data row is saturated (at the end of the count range)" : "no data rows");
   if (o.sample_rate_hz && out.t_s.empty()) {
     out.t_s.reserve(out.xyz.size());
     for (size_t k = 0; k < out.xyz.size(); ++k) out.t_s.push_back(static_cast<double>(k) / *o.sample_rate_hz);
   }
   return out;
+}
+
+Status check_magnitudes(const CsvData& d, const std::string& src, const std::string& declared) {
+  if (d.xyz.empty()) return {};
+  std::vector<double> norms;
+  norms.reserve(d.xyz.size());
+  for (const auto& v : d.xyz) norms.push_back(v.norm());
+  std::nth_element(norms.begin(), norms.begin() + static_cast<std::ptrdiff_t>(norms.size() / 2), norms.end());
+  const double median = norms[norms.size() / 2];
+  const double g = units::kStandardGravity_mps2;
+  const double lo = d.magnetic ? 5.0 : 0.3 * g, hi = d.magnetic ? 500.0 : 3.0 * g;
+  if (median >= lo && median <= hi) return {};
+  std::ostringstream m;
+  m.precision(4);
+  if (d.magnetic) {
+    m << "the median |field| is " << median << " uT with --unit " << declared << ", outside " << lo << "-" << hi
+      << " uT (the Earth's is 25-65)";
+    if (median < lo && median * units::kMicroteslaPerGauss >= lo) m << ": the values look like gauss (--unit gauss)";
+    else if (median > hi && median / units::kMicroteslaPerGauss <= hi) m << ": the values look like uT (--unit uT)";
+    else m << ": check --unit and --gain";
+  } else {
+    m << "the median |acceleration| is " << median / g << " g with --unit " << declared << ", outside 0.3-3 g";
+    if (median > hi && median / g >= lo && median / g <= hi) m << ": the values look like m/s² (--unit mps2)";
+    else if (median < lo && median * g >= lo) m << ": the values look like g (--unit g)";
+    else m << ": check --unit and --gain";
+  }
+  Error e = make_error(ErrorKind::InvalidArgument, m.str());
+  e.device = src;
+  return e;
 }
 
 Result<CsvData> load_xyz_csv(const std::string& path, const CsvImportOptions& options) {

@@ -41,6 +41,11 @@ struct CsvImportOptions {
   // has a time column.
   std::optional<double> sample_rate_hz;
   char delimiter = ',';
+  // Counts units only: a row with an axis at ±32767 counts (the end of an
+  // int16, what a clipped chip logs) or at |full_scale_counts| (when above
+  // 0: the declared range's end) is left out and counted (CsvData).
+  bool exclude_saturated = true;
+  double full_scale_counts = 0.0;
 };
 
 struct CsvData {
@@ -49,7 +54,17 @@ struct CsvData {
   std::array<std::string, 3> column_names;  // as found (or "column N")
   bool magnetic = true;
   size_t skipped_lines = 0;     // blank and '#' comment lines
+  size_t saturated_rows = 0;    // rows left out as clipped (see CsvImportOptions)
+  size_t first_saturated_line = 0;  // 1-based line of the first, 0 when none
+  std::vector<size_t> data_lines;   // the 1-based line of each row in xyz
 };
+
+// Whether the magnitudes fit the declared unit: the median |v| of an
+// accelerometer at rest or turned slowly is ~1 g, of a magnetometer the
+// Earth's 25-65 µT plus what the board adds. Refused outside 0.3-3 g or
+// 5-500 µT, naming the unit the values look like (m/s² declared as g is
+// 9.8 times too large; gauss declared as µT 100 times too small).
+Status check_magnitudes(const CsvData& data, const std::string& source_name, const std::string& declared_unit);
 
 // Errors (Parse, device = source name) name the line: "line 12: column 3
 // ('mag_z_raw') is not a number: 'abc'".

@@ -4,6 +4,8 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
+#include <optional>
+#include <fmt/format.h>
 
 #include "core/units.hpp"
 #include "record/codec.hpp"
@@ -52,6 +54,27 @@ Result<RecordingInputs> load_recording_inputs(const std::string& path) {
   in.accel_chip_id = id(record::SensorId::Accel);
   in.mag_chip_id = id(record::SensorId::Mag);
   in.gyro_chip_id = id(record::SensorId::Gyro);
+  // Each sensor's samples must come one after another in time: the rest
+  // detection and the fits' time windows take them in file order, so time
+  // going back or standing still (a broken or edited file) is refused with
+  // the sample named (its index among that sensor's samples).
+  std::array<std::optional<double>, 3> last_t_s;
+  std::array<size_t, 3> index{};
+  for (const auto& r : reader.samples()) {
+    const size_t k = record::sensor_index(r.sensor);
+    const double t_s = to_seconds(r.sample.t);
+    if (last_t_s[k] && t_s <= *last_t_s[k]) {
+      Error e = make_error(ErrorKind::InvalidArgument,
+                           fmt::format("{} sample {} (t = {:.6f} s) {} sample {} (t = {:.6f} s): time stamps {}",
+                                       record::sensor_name(r.sensor), index[k], t_s,
+                                       t_s < *last_t_s[k] ? "is before" : "has the same time as", index[k] - 1,
+                                       *last_t_s[k], t_s < *last_t_s[k] ? "out of order" : "duplicated"));
+      e.device = path;
+      return e;
+    }
+    last_t_s[k] = t_s;
+    ++index[k];
+  }
   std::vector<TimedVector> field, gravity;
   for (const auto& r : reader.samples()) {
     const double t_s = to_seconds(r.sample.t);

@@ -1,0 +1,311 @@
+// Every bad analysis input is a clear error (issue 9): each case below is a
+// good input — a static recording of the emulated stick made by imulab
+// record, or a CSV written here by hand — with one thing wrong, fed to each
+// entry point that takes it (imulab allan, imulab calibrate --from). Each
+// must exit 2 (bad input: apps/imulab/commands.hpp) with ONE line on stderr
+// naming what was wrong and where (file, sample index or line, sensor,
+// axis), and never print nan or inf. The good inputs themselves are run
+// first, so that an error cannot come from a broken base.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <numbers>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "record/reader.hpp"
+#include "record/writer.hpp"
+#include "run_command.hpp"
+#include "scratch_dir.hpp"
+
+using imulab::testing::imulab_binary;
+using imulab::testing::run_command;
+using imulab::testing::split_lines;
+namespace record = imulab::record;
+
+namespace {
+
+// One directory for the whole binary (the base recording is shared by the
+// tests), removed at exit.
+const std::string& scratch() {
+  static const imulab::testing::ScratchDir dir("imulab_bad_inputs");
+  return dir.path();
+}
+
+// One static emulated recording (20 s: 2500 gyroscope samples at 125 Hz),
+// made once for the whole file.
+const std::string& base_recording() {
+  static const std::string path = [] {
+    const std::string p = scratch() + "/base.imu";
+    auto r = run_command({imulab_binary(), "record", "--bus", "sim", "-o", p, "--duration", "20"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return p;
+  }();
+  return path;
+}
+
+// The base recording rewritten through the record writer with the gyroscope
+// samples altered by `edit` (the other sensors' samples as they were).
+std::string altered(const std::string& name, const std::function<void(std::vector<record::SampleRecord>&)>& edit) {
+  auto reader = record::RecordingReader::open(base_recording());
+  EXPECT_TRUE(reader.ok()) << reader.error().to_string();
+  std::vector<record::SampleRecord> gyro, others;
+  for (const auto& s : reader->samples()) (s.sensor == record::SensorId::Gyro ? gyro : others).push_back(s);
+  edit(gyro);
+  const std::string path = scratch() + "/" + name + ".imu";
+  auto w = record::RecordingWriter::create(path, reader->header(), {.sync_each_block = false, .overwrite = true});
+  EXPECT_TRUE(w.ok()) << w.error().to_string();
+  for (const auto* list : {&others, &gyro})
+    for (const auto& s : *list) {
+      auto st = (*w)->append(s);
+      EXPECT_TRUE(st.ok()) << st.error().to_string();
+    }
+  EXPECT_TRUE((*w)->close().ok());
+  return path;
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const std::string path = scratch() + "/" + name;
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+// Deterministic small "noise" (no generator state: the same file every run).
+double wiggle(int k, int axis) { return 0.01 * std::sin(0.7 * k + 1.3 * axis) * std::cos(0.31 * k); }
+
+// 14 static poses (gravity along directions spread over the sphere), 250
+// rows each at 100 Hz, a 0.5 s turn between them: what calibrate accel takes.
+struct Row {
+  double t_s;
+  double x, y, z;
+};
+std::vector<Row> accel_rows_g() {
+  std::vector<Row> rows;
+  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  double t = 0.0;
+  int k = 0;
+  constexpr int kPoses = 14;
+  for (int p = 0; p < kPoses; ++p) {
+    const double z = 1.0 - 2.0 * (p + 0.5) / kPoses, r = std::sqrt(1.0 - z * z);
+    const double x = r * std::cos(golden * p), y = r * std::sin(golden * p);
+    for (int i = 0; i < 250; ++i, ++k, t += 0.01) rows.push_back({t, x + wiggle(k, 0), y + wiggle(k, 1), z + wiggle(k, 2)});
+    t += 0.5;
+  }
+  return rows;
+}
+
+std::string csv_text(const std::vector<Row>& rows, double scale, const std::string& header) {
+  std::ostringstream out;
+  out.precision(9);
+  out << header << "\n";
+  for (const auto& r : rows) out << r.t_s << "," << r.x * scale << "," << r.y * scale << "," << r.z * scale << "\n";
+  return out.str();
+}
+
+// 400 points over a sphere of 48 µT around a hard-iron offset: a mag turn.
+std::vector<Row> mag_rows_uT() {
+  std::vector<Row> rows;
+  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  for (int k = 0; k < 400; ++k) {
+    const double z = 1.0 - 2.0 * (k + 0.5) / 400.0, r = std::sqrt(1.0 - z * z);
+    rows.push_back({0.01 * k, 12.0 + 48.0 * r * std::cos(golden * k) + 10 * wiggle(k, 0),
+                    -7.0 + 48.0 * r * std::sin(golden * k) + 10 * wiggle(k, 1), 3.0 + 48.0 * z + 10 * wiggle(k, 2)});
+  }
+  return rows;
+}
+
+struct Case {
+  std::string name;
+  std::vector<std::string> args;       // after the binary
+  std::vector<std::string> must_name;  // substrings of the one stderr line
+};
+
+bool has_nonfinite_text(const std::string& out) {
+  std::string l = out;
+  std::transform(l.begin(), l.end(), l.begin(), [](unsigned char c) { return std::tolower(c); });
+  // As a word (printf's nan, -nan, inf; JSON's null is checked by the cases' parsers).
+  static const std::regex word("(^|[^a-z])(nan|inf)([^a-z]|$)");
+  return std::regex_search(l, word);
+}
+
+void expect_clear_error(const Case& c) {
+  SCOPED_TRACE(c.name);
+  std::vector<std::string> argv{imulab_binary()};
+  argv.insert(argv.end(), c.args.begin(), c.args.end());
+  const auto r = run_command(argv);
+  EXPECT_EQ(r.exit_code, 2) << c.name << "\nstdout:\n" << r.out << "\nstderr:\n" << r.err;
+  std::vector<std::string> lines;
+  for (const auto& l : split_lines(r.err))
+    if (!l.empty()) lines.push_back(l);
+  ASSERT_EQ(lines.size(), 1u) << c.name << ": stderr:\n" << r.err;
+  for (const auto& s : c.must_name) EXPECT_NE(lines[0].find(s), std::string::npos) << c.name << ": '" << s << "' not in: " << lines[0];
+  EXPECT_FALSE(has_nonfinite_text(r.out)) << c.name << ": stdout:\n" << r.out;
+}
+
+}  // namespace
+
+TEST(BadInputs, TheGoodInputsAreAccepted) {
+  const std::string rec = base_recording();
+  auto a = run_command({imulab_binary(), "allan", rec, "--json"});
+  EXPECT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_FALSE(has_nonfinite_text(a.out));
+  const std::string copy = altered("unchanged", [](auto&) {});
+  auto b = run_command({imulab_binary(), "allan", copy, "--json"});
+  EXPECT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_EQ(a.out.substr(a.out.find("\"samples\"")), b.out.substr(b.out.find("\"samples\"")));
+  const std::string accel = write_file("accel_g.csv", csv_text(accel_rows_g(), 1.0, "t_s,a_x,a_y,a_z"));
+  auto c = run_command({imulab_binary(), "calibrate", "accel", "--from", accel, "--unit", "g", "--json"});
+  EXPECT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_FALSE(has_nonfinite_text(c.out)) << c.out;
+  const std::string mag = write_file("mag_uT.csv", csv_text(mag_rows_uT(), 1.0, "t_s,m_x,m_y,m_z"));
+  auto m = run_command({imulab_binary(), "calibrate", "mag", "--from", mag, "--unit", "uT", "--json"});
+  EXPECT_EQ(m.exit_code, 0) << m.err;
+  EXPECT_FALSE(has_nonfinite_text(m.out)) << m.out;
+}
+
+TEST(BadInputs, RecordingsForAllan) {
+  using S = std::vector<record::SampleRecord>;
+  const std::string out_of_order = altered("out_of_order", [](S& g) { std::swap(g[500].sample.t, g[501].sample.t); });
+  const std::string duplicated = altered("duplicated", [](S& g) { g[701].sample.t = g[700].sample.t; });
+  // 100 samples (0.8 s) missing after sample 899.
+  const std::string gap = altered("gap", [](S& g) { g.erase(g.begin() + 900, g.begin() + 1000); });
+  const std::string nan = altered("nan", [](S& g) {
+    g[1200].sample.value[1] = std::nan("");
+    g[1200].sample.flags |= imulab::devices::kOverflow | imulab::devices::kSaturatedY;
+  });
+  const std::string constant = altered("constant", [](S& g) {
+    for (auto& s : g) s.sample.value[2] = 0.01, s.sample.raw[2] = 8;
+  });
+  const std::vector<Case> cases{
+      {"out of order", {"allan", out_of_order}, {out_of_order, "gyroscope sample 501", "before"}},
+      {"duplicated", {"allan", duplicated}, {duplicated, "gyroscope sample 701", "same time"}},
+      {"gap", {"allan", gap}, {gap, "gyroscope sample 900", "gap"}},
+      {"nan", {"allan", nan}, {nan, "gyroscope sample 1200", "axis y"}},
+      {"constant", {"allan", constant}, {constant, "axis z", "constant"}},
+      {"too short for --min-tau", {"allan", base_recording(), "--min-tau", "100"}, {base_recording(), "gyroscope: a fit from tau 100 s", "record longer"}},
+      {"calibrate gyro: out of order", {"calibrate", "gyro", "--from", out_of_order}, {out_of_order, "gyroscope sample 501"}},
+      {"calibrate gyro: duplicated", {"calibrate", "gyro", "--from", duplicated}, {duplicated, "gyroscope sample 701"}},
+  };
+  for (const auto& c : cases) expect_clear_error(c);
+}
+
+TEST(BadInputs, CsvForCalibrate) {
+  auto accel = accel_rows_g();
+  auto mag = mag_rows_uT();
+  auto text_with = [](std::vector<Row> rows, const std::function<void(std::vector<Row>&)>& edit, double scale) {
+    edit(rows);
+    return csv_text(rows, scale, "t_s,x,y,z");
+  };
+  // Data rows start on line 2 (line 1 is the header): row k is line k + 2.
+  const std::string out_of_order =
+      write_file("a_order.csv", text_with(accel, [](auto& r) { std::swap(r[300].t_s, r[301].t_s); }, 1.0));
+  const std::string duplicated =
+      write_file("a_dup.csv", text_with(accel, [](auto& r) { r[401].t_s = r[400].t_s; }, 1.0));
+  std::string nan_text = csv_text(accel, 1.0, "t_s,x,y,z");
+  {
+    // Line 52 (row 50): its y value NaN.
+    std::vector<std::string> lines = split_lines(nan_text);
+    std::ostringstream o;
+    for (size_t i = 0; i < lines.size(); ++i) {
+      if (i == 51) {
+        auto p = lines[i].find(',', lines[i].find(',') + 1);
+        auto q = lines[i].find(',', p + 1);
+        lines[i] = lines[i].substr(0, p + 1) + "nan" + lines[i].substr(q);
+      }
+      o << lines[i] << "\n";
+    }
+    nan_text = o.str();
+  }
+  const std::string nan = write_file("a_nan.csv", nan_text);
+  const std::string accel_in_mps2 = write_file("a_mps2.csv", text_with(accel, [](auto&) {}, 9.80665));
+  const std::string mag_in_gauss = write_file("m_gauss.csv", text_with(mag, [](auto&) {}, 0.01));
+  const std::string mag_in_uT = write_file("m_uT.csv", text_with(mag, [](auto&) {}, 1.0));
+  const std::string mag_constant =
+      write_file("m_const.csv", text_with(mag, [](auto& r) { for (auto& x : r) x.x = 20, x.y = 5, x.z = -40; }, 1.0));
+  const std::string accel_constant = write_file(
+      "a_const.csv", text_with(accel, [](auto& r) { for (auto& x : r) x.x = 0, x.y = 0, x.z = 1; }, 1.0));
+  const std::string mag_short = write_file("m_short.csv", text_with(mag, [](auto& r) { r.resize(5); }, 1.0));
+  const std::string accel_short = write_file("a_short.csv", text_with(accel, [](auto& r) { r.resize(150); }, 1.0));
+  const std::vector<Case> cases{
+      {"accel: out of order", {"calibrate", "accel", "--from", out_of_order, "--unit", "g"}, {out_of_order, "line 303", "before"}},
+      {"accel: duplicated", {"calibrate", "accel", "--from", duplicated, "--unit", "g"}, {duplicated, "line 403", "same time"}},
+      {"accel: nan", {"calibrate", "accel", "--from", nan, "--unit", "g"}, {nan, "line 52", "'nan'"}},
+      {"accel: m/s² declared g", {"calibrate", "accel", "--from", accel_in_mps2, "--unit", "g"}, {accel_in_mps2, "look like m/s²"}},
+      {"mag: gauss declared uT", {"calibrate", "mag", "--from", mag_in_gauss, "--unit", "uT"}, {mag_in_gauss, "look like gauss"}},
+      {"mag: µT declared gauss", {"calibrate", "mag", "--from", mag_in_uT, "--unit", "gauss"}, {mag_in_uT, "look like uT"}},
+      {"mag: constant", {"calibrate", "mag", "--from", mag_constant, "--unit", "uT"}, {mag_constant, "do not vary"}},
+      {"accel: constant", {"calibrate", "accel", "--from", accel_constant, "--unit", "g"}, {accel_constant, "1 distinct static poses"}},
+      {"mag: too short", {"calibrate", "mag", "--from", mag_short, "--unit", "uT"}, {mag_short, "5 samples"}},
+      {"accel: too short", {"calibrate", "accel", "--from", accel_short, "--unit", "g"}, {accel_short, "static poses"}},
+  };
+  for (const auto& c : cases) expect_clear_error(c);
+}
+
+// Clipped samples are left out, counted on stderr, and the result is the one
+// without them: the same as from the input with those samples deleted.
+TEST(BadInputs, SaturatedSamplesAreLeftOutAndCounted) {
+  using S = std::vector<record::SampleRecord>;
+  constexpr double kFullScale_rad_s = 2000.0 * std::numbers::pi / 180.0;  // ITG-3200 ±2000 °/s
+  const std::vector<size_t> clipped{400, 1300, 2100};
+  const std::string flagged = altered("saturated", [&](S& g) {
+    for (size_t i : clipped) {
+      g[i].sample.value[0] = kFullScale_rad_s;
+      g[i].sample.raw[0] = 32767;
+      g[i].sample.flags |= imulab::devices::kSaturatedX;
+    }
+  });
+  const std::string removed = altered("saturated_removed", [&](S& g) {
+    for (auto it = clipped.rbegin(); it != clipped.rend(); ++it) g.erase(g.begin() + static_cast<std::ptrdiff_t>(*it));
+  });
+  auto a = run_command({imulab_binary(), "allan", flagged, "--json"});
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_NE(a.err.find("gyroscope: 3 saturated sample(s)"), std::string::npos) << a.err;
+  auto b = run_command({imulab_binary(), "allan", removed, "--json"});
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_EQ(a.out.substr(a.out.find("\"samples\"")), b.out.substr(b.out.find("\"samples\"")));
+  // Five in a row: refused as a gap.
+  const std::string run5 = altered("saturated_run", [&](S& g) {
+    for (size_t i = 1000; i < 1005; ++i) g[i].sample.flags |= imulab::devices::kSaturatedZ;
+  });
+  expect_clear_error({"saturated run", {"allan", run5}, {run5, "gyroscope samples 1000 to 1004", "saturated"}});
+
+  // A CSV in ADXL345 counts (256 LSB/g) with 30 rows of one pose clipped at +32767 on x.
+  auto rows = accel_rows_g();
+  std::vector<Row> kept;
+  std::ostringstream clipped_csv;
+  clipped_csv << "t_s,a_x,a_y,a_z\n";
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const bool clip = k >= 320 && k < 350;
+    const auto& r = rows[k];
+    clipped_csv << r.t_s << "," << (clip ? 32767.0 : std::round(r.x * 256)) << "," << std::round(r.y * 256) << ","
+                << std::round(r.z * 256) << "\n";
+    if (!clip) kept.push_back({r.t_s, std::round(r.x * 256), std::round(r.y * 256), std::round(r.z * 256)});
+  }
+  const std::string with = write_file("a_clipped.csv", clipped_csv.str());
+  const std::string without = write_file("a_unclipped.csv", csv_text(kept, 1.0, "t_s,a_x,a_y,a_z"));
+  const std::vector<std::string> args{"--unit", "counts-per-g", "--gain", "256", "--json"};
+  std::vector<std::string> c1{imulab_binary(), "calibrate", "accel", "--from", with}, c2{imulab_binary(), "calibrate", "accel", "--from", without};
+  c1.insert(c1.end(), args.begin(), args.end());
+  c2.insert(c2.end(), args.begin(), args.end());
+  auto c = run_command(c1);
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_NE(c.err.find("30 saturated row(s)"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("first on line 322"), std::string::npos) << c.err;
+  auto d = run_command(c2);
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_EQ(d.err.find("saturated"), std::string::npos) << d.err;
+  // The fit is the file's without those rows (the source path and time of creation aside).
+  auto strip = [](std::string s) {
+    std::string out;
+    for (const auto& l : split_lines(s))
+      if (l.find("\"created\"") == std::string::npos && l.find(".csv") == std::string::npos) out += l + "\n";
+    return out;
+  };
+  EXPECT_EQ(strip(c.out), strip(d.out));
+}
