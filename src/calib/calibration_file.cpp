@@ -136,6 +136,22 @@ Result<GyroBiasModel> read_gyro(const toml::table& t, const std::string& src, in
                        std::to_string(s.temperature_coefficients.size()));
     }
   }
+  // Version 3: the quality figures; absent = unknown (a file rewritten from
+  // an older version). Before it the table is an unknown key.
+  if (version >= 3 && r.has("quality")) {
+    IMULAB_TRY_ASSIGN(const toml::table* q, r.table("quality", kRequired));
+    TomlReader rq = reader(*q, src, "gyro.quality.");
+    GyroQuality g;
+    IMULAB_TRY(integer(rq, "samples", g.samples));
+    IMULAB_TRY(rq.number("duration_s", g.duration_s, kRequired));
+    IMULAB_TRY(rq.number("rest_s", g.rest_s, kRequired));
+    IMULAB_TRY(rq.number("still_fraction", g.still_fraction, kRequired));
+    IMULAB_TRY(rq.number("temperature_min_c", g.temperature_min_c, kRequired));
+    IMULAB_TRY(rq.number("temperature_max_c", g.temperature_max_c, kRequired));
+    IMULAB_TRY(rq.vec3("residual_rms_rad_s", g.residual_rms_rad_s, kRequired));
+    IMULAB_TRY(rq.no_unknown_keys());
+    s.quality = g;
+  }
   IMULAB_TRY(r.no_unknown_keys());
   return s;
 }
@@ -197,6 +213,8 @@ GyroBiasModel to_section(const GyroCalibration& cal, std::string chip_id) {
   g.bias_sigma_rad_s = cal.bias_sigma_rad_s;
   g.temperature_coefficients = cal.temperature_coefficients;
   g.temperature_coefficients_sigma = cal.temperature_coefficients_sigma;
+  g.quality = GyroQuality{static_cast<int>(cal.samples), cal.duration_s,       cal.rest_s,           cal.still_fraction,
+                          cal.min_temperature_c,         cal.max_temperature_c, cal.residual_rms_rad_s};
   return g;
 }
 
@@ -295,6 +313,14 @@ std::string to_toml(const CalibrationFile& f) {
     // written as an empty list the reader would refuse.
     if (!g.temperature_coefficients_sigma.empty() || g.temperature_coefficients.empty())
       list("temperature_coefficients_sigma", g.temperature_coefficients_sigma);
+    if (g.quality) {
+      const GyroQuality& q = *g.quality;
+      o << "\n[gyro.quality]\n";
+      o << "samples = " << q.samples << "\nduration_s = " << num(q.duration_s) << "\nrest_s = " << num(q.rest_s)
+        << "\nstill_fraction = " << num(q.still_fraction) << "\ntemperature_min_c = " << num(q.temperature_min_c)
+        << "\ntemperature_max_c = " << num(q.temperature_max_c)
+        << "\nresidual_rms_rad_s = " << vec(q.residual_rms_rad_s) << "\n";
+    }
   }
   return o.str();
 }

@@ -9,7 +9,8 @@
 //
 // Version 2 added the accelerometer's full sensitivity matrix (method
 // least-squares-12) and the gyroscope's temperature-coefficient
-// uncertainties; version 1 files (without them) still load.
+// uncertainties; version 3 the gyroscope's quality figures ([gyro.quality]).
+// Older files (without them) still load.
 #pragma once
 
 #include <optional>
@@ -24,7 +25,7 @@
 
 namespace imulab::calib {
 
-inline constexpr int kCalibrationFormatVersion = 2;
+inline constexpr int kCalibrationFormatVersion = 3;
 inline constexpr int kOldestCalibrationFormatVersion = 1;
 
 // The 12-parameter fit's model raw = A·f_board + bias (accel_calibration.hpp
@@ -82,6 +83,16 @@ struct MagSection {
 // bias(T) = bias_rad_s + Σ_k c_k (T − T_ref)^k, k = 1..N
 // (temperature_coefficients[k−1] = c_k, rad/s per °C^k). The estimator that
 // fills it lives in src/estimation; this is its file representation.
+// What the rests behind a gyro calibration were (GyroCalibration's quality).
+struct GyroQuality {
+  int samples = 0;
+  double duration_s = 0.0;       // of the samples
+  double rest_s = 0.0;           // time at rest used
+  double still_fraction = 0.0;   // of the windows
+  double temperature_min_c = 0.0, temperature_max_c = 0.0;  // die temperature over the rests
+  Vec3 residual_rms_rad_s = Vec3::Zero();  // rest windows' means about the model
+};
+
 struct GyroBiasModel {
   std::string chip_id;  // e.g. "ITG-3200 WHO_AM_I=0x68"
   std::string method;   // e.g. "rest-average", "temperature-polynomial"
@@ -90,6 +101,7 @@ struct GyroBiasModel {
   Vec3 bias_sigma_rad_s = Vec3::Zero();
   std::vector<Vec3> temperature_coefficients;
   std::vector<Vec3> temperature_coefficients_sigma;  // version 2; empty from a version 1 file
+  std::optional<GyroQuality> quality;                // version 3; absent from older files
   Vec3 bias_at(double temperature_c) const;
   Vec3 apply(const Vec3& rate_rad_s, double temperature_c) const { return rate_rad_s - bias_at(temperature_c); }
 };

@@ -71,6 +71,13 @@ TEST(CalibrateGyro, OnTheRigRecoversTurnOnBiasAndTemperatureModelAndWritesTheFil
   ASSERT_TRUE(file->gyro.has_value());
   EXPECT_EQ(file->gyro->chip_id, "ITG-3200 WHO_AM_I=0x68");
   EXPECT_EQ(file->gyro->temperature_coefficients_sigma.size(), 1u);
+  // The quality figures travel with the model (format version 3), as the JSON gives them.
+  ASSERT_TRUE(file->gyro->quality.has_value());
+  EXPECT_EQ(file->gyro->quality->samples, j["quality"]["samples"].get<int>());
+  EXPECT_EQ(file->gyro->quality->rest_s, j["quality"]["rest_s"].get<double>());
+  EXPECT_EQ(file->gyro->quality->temperature_max_c, j["quality"]["temperature_max_c"].get<double>());
+  EXPECT_GT(file->gyro->quality->temperature_max_c - file->gyro->quality->temperature_min_c, 1.0);  // the warm-up
+  EXPECT_EQ(file->gyro->quality->residual_rms_rad_s, vec(j["quality"]["residual_rms"]));
   EXPECT_LT((file->gyro->bias_at(28.0) - gyro_truth_rad_s(28.0)).cwiseAbs().maxCoeff(), 0.03 * imulab::units::kRadPerDeg);
 }
 

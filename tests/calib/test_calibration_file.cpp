@@ -54,6 +54,7 @@ CalibrationFile example() {
   g.bias_sigma_rad_s = Vec3(1e-4, 1e-4, 1e-4);
   g.temperature_coefficients = {Vec3(-2.6e-3, 7e-4, 5.2e-3), Vec3(1e-5, 0, -2e-5)};
   g.temperature_coefficients_sigma = {Vec3(8e-5, 9e-5, 7e-5), Vec3(2e-6, 2e-6, 3e-6)};
+  g.quality = GyroQuality{3000, 299.9, 298.0, 1.0, 22.05, 25.3, Vec3(1.1e-4, 9e-5, 1.3e-4)};
   f.gyro = g;
   return f;
 }
@@ -78,7 +79,7 @@ TEST(CalibrationFile, RoundTripsEverySectionExactly) {
   const std::string text = to_toml(f);
   auto back = parse_calibration(text, "cal.toml");
   ASSERT_TRUE(back.ok()) << back.error().to_string() << "\n" << text;
-  EXPECT_EQ(back->version, 2);
+  EXPECT_EQ(back->version, 3);
   EXPECT_EQ(back->created, f.created);
   ASSERT_TRUE(back->accel && back->mag && back->gyro);
   EXPECT_EQ(back->accel->chip_id, f.accel->chip_id);
@@ -92,6 +93,10 @@ TEST(CalibrationFile, RoundTripsEverySectionExactly) {
   EXPECT_EQ(back->gyro->temperature_coefficients.size(), 2u);
   EXPECT_EQ(back->gyro->temperature_coefficients[1], f.gyro->temperature_coefficients[1]);
   EXPECT_EQ(back->gyro->temperature_coefficients_sigma[1], f.gyro->temperature_coefficients_sigma[1]);
+  ASSERT_TRUE(back->gyro->quality.has_value());
+  EXPECT_EQ(back->gyro->quality->samples, 3000);
+  EXPECT_EQ(back->gyro->quality->temperature_max_c, 25.3);
+  EXPECT_EQ(back->gyro->quality->residual_rms_rad_s, f.gyro->quality->residual_rms_rad_s);
   EXPECT_FALSE(back->accel->full_matrix.has_value());
   EXPECT_EQ(to_toml(*back), text);
 
@@ -126,10 +131,10 @@ TEST(CalibrationFile, ErrorsNameFileLineAndKey) {
               "line " + std::to_string(line_of(text, "poses_used")) + ": unknown key 'accel.quality.poses_used'");
   }
   {
-    const std::string text = edited("version = 2", "version = 3");
+    const std::string text = edited("version = 3", "version = 4");
     auto r = parse_calibration(text, "b.toml");
     ASSERT_FALSE(r.ok());
-    EXPECT_EQ(r.error().to_string(), "b.toml: parse error: line 3: key 'version' is 3, this program reads versions 1 to 2");
+    EXPECT_EQ(r.error().to_string(), "b.toml: parse error: line 3: key 'version' is 4, this program reads versions 1 to 3");
   }
   {
     const std::string text = edited("hard_iron_uT = [-11.07, -5.25, 3.02]\n", "");
@@ -194,7 +199,8 @@ TEST(CalibrationFile, FullMatrixRoundTripsAndIsWhatApplyUses) {
 TEST(CalibrationFile, Version1FilesStillLoadAndCannotHoldVersion2Keys) {
   // Version 1 as it was written: no temperature_coefficients_sigma, no matrix.
   std::string v1 = to_toml(example());
-  v1.replace(v1.find("version = 2"), 11, "version = 1");
+  v1.replace(v1.find("version = 3"), 11, "version = 1");
+  v1.erase(v1.find("\n[gyro.quality]"));  // the last table
   const auto sigma_line = v1.find("temperature_coefficients_sigma");
   v1.erase(sigma_line, v1.find('\n', sigma_line) + 1 - sigma_line);
   auto r = parse_calibration(v1, "v1.toml");
@@ -202,16 +208,36 @@ TEST(CalibrationFile, Version1FilesStillLoadAndCannotHoldVersion2Keys) {
   EXPECT_EQ(r->version, 1);
   EXPECT_TRUE(r->gyro->temperature_coefficients_sigma.empty());
   EXPECT_EQ(r->gyro->temperature_coefficients.size(), 2u);
-  // Rewritten, it becomes a version 2 file that reads back, the unknown
-  // sigmas still unknown (found by fuzz_calibration: the empty list written
-  // was refused by the reader).
+  // Rewritten, it becomes a current (version 3) file that reads back, the
+  // unknown sigmas still unknown (found by fuzz_calibration: the empty list
+  // written was refused by the reader), and no quality table.
   const std::string v2 = to_toml(*r);
-  EXPECT_NE(v2.find("version = 2"), std::string::npos);
+  EXPECT_NE(v2.find("version = 3"), std::string::npos);
+  EXPECT_EQ(v2.find("[gyro.quality]"), std::string::npos) << v2;
   EXPECT_EQ(v2.find("temperature_coefficients_sigma"), std::string::npos) << v2;
   auto again = parse_calibration(v2, "v2.toml");
   ASSERT_TRUE(again.ok()) << again.error().to_string();
   EXPECT_TRUE(again->gyro->temperature_coefficients_sigma.empty());
   EXPECT_EQ(again->gyro->temperature_coefficients, r->gyro->temperature_coefficients);
+  EXPECT_FALSE(again->gyro->quality.has_value());
+
+  // Version 2: the sigmas, no quality table (an unknown key there).
+  std::string v2_file = to_toml(example());
+  v2_file.replace(v2_file.find("version = 3"), 11, "version = 2");
+  auto v2_quality = parse_calibration(v2_file, "v2q.toml");
+  ASSERT_FALSE(v2_quality.ok());
+  EXPECT_NE(v2_quality.error().message.find("unknown key 'gyro.quality'"), std::string::npos)
+      << v2_quality.error().message;
+  v2_file.erase(v2_file.find("\n[gyro.quality]"));
+  auto v2_read = parse_calibration(v2_file, "v2.toml");
+  ASSERT_TRUE(v2_read.ok()) << v2_read.error().to_string();
+  EXPECT_EQ(v2_read->gyro->temperature_coefficients_sigma.size(), 2u);
+  EXPECT_FALSE(v2_read->gyro->quality.has_value());
+  // Version 3 with a quality table missing a key: named.
+  auto no_rest = parse_calibration(edited("rest_s = 298.0\n", ""), "q.toml");
+  ASSERT_FALSE(no_rest.ok());
+  EXPECT_NE(no_rest.error().message.find("key 'gyro.quality.rest_s' is missing"), std::string::npos)
+      << no_rest.error().message;
 
   std::string v1_matrix = v1;
   v1_matrix.replace(v1_matrix.find("gravity_mps2"), 0, "sensitivity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n");
