@@ -44,6 +44,23 @@ Error usage(const std::string& message) { return make_error(ErrorKind::InvalidAr
 
 Result<calib::CsvData> load_csv(const Options& o, bool magnetic) {
   calib::CsvImportOptions c;
+  if (o.format != "csv") {
+    // SisFall: the column map, unit, rate and terminator are the format's
+    // (calib/csv_import.hpp); only its accelerometers are a calibration's input.
+    if (magnetic) return usage("--format " + o.format + ": SisFall has no magnetometer (accel only)");
+    if (!o.unit.empty() || !o.columns.empty() || !o.time_column.empty() || o.rate_hz || o.gain != 0.0)
+      return usage("--format " + o.format + " sets the columns, unit, gain and rate: leave out --unit, --gain, "
+                   "--columns, --time-column and --rate");
+    c = calib::sisfall_options(o.format == "sisfall" ? calib::SisFallSensor::Adxl345 : calib::SisFallSensor::Mma8451q);
+    IMULAB_TRY_ASSIGN(auto data, calib::load_xyz_csv(o.from, c));
+    IMULAB_TRY(calib::check_magnitudes(data, o.from, "counts-per-g (" + o.format + ")"));
+    if (data.saturated_rows > 0)
+      std::fprintf(stderr,
+                   "imulab calibrate: %s: %zu saturated row(s) (an axis at the chip's full scale, first on line %zu) "
+                   "left out of the fit\n",
+                   o.from.c_str(), data.saturated_rows, data.first_saturated_line);
+    return data;
+  }
   if (o.unit.empty())
     return usage("--from a CSV needs --unit (uT, gauss, counts-per-gauss, g, mps2, counts-per-g)");
   IMULAB_TRY_ASSIGN(c.unit, calib::parse_csv_unit(o.unit));
@@ -407,7 +424,12 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       "a bad pose is asked again; Ctrl-C stops it, saying what was collected, and nothing is written.\n"
       "--from FILE: a recording (imulab record; `all` calibrates its three sensors into one file) or a CSV\n"
       "of x, y, z (header row, or --columns) with --unit uT|gauss|counts-per-gauss|g|mps2|counts-per-g [--gain];\n"
-      "accel needs times: a t/t_s/time column, --time-column NAME, or --rate HZ.\n"
+      "accel needs times: a t/t_s/time column, --time-column NAME, or --rate HZ. --format sisfall reads the\n"
+      "SisFall dataset's files (nine integers a line ending in ';', CRLF, no header, 200 Hz): its ADXL345,\n"
+      "columns 1-3 at 1/256 g per count (13 bits over ±16 g), or with sisfall-mma8451q its MMA8451Q, columns\n"
+      "7-9 at 1/1024 g (14 bits over ±8 g); columns 4-6 are its ITG3200. Rows at a chip's full scale (or at\n"
+      "±32767 counts in any counts CSV) are left out of the fit and counted on stderr. A CSV whose median\n"
+      "magnitude does not fit the declared unit (0.3-3 g, 5-500 µT) is refused, naming the likely unit.\n"
       "--json: one object in one convention (src/calib/README.md, `calibrate --json`): mag calibrated =\n"
       "soft_iron * (raw - hard_iron); accel calibrated = M * (raw - bias), M = (diag(scale) (I + K))^-1; each\n"
       "value with its *_sigma (standard uncertainty) and the quality figures.\n"
@@ -428,6 +450,12 @@ void add_calibrate_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1.0, 86400.0));
   cmd->add_option("--from", o->from, "A recording (imulab record) or a CSV of x, y, z recorded elsewhere")
       ->check(CLI::ExistingFile)
+      ->group("Input");
+  cmd->add_option("--format", o->format,
+                  "csv | sisfall (the SisFall dataset's ADXL345, columns 1-3, 1/256 g per count, 200 Hz) | "
+                  "sisfall-mma8451q (its columns 7-9, 1/1024 g per count)")
+      ->check(CLI::IsMember({"csv", "sisfall", "sisfall-mma8451q"}))
+      ->capture_default_str()
       ->group("Input");
   cmd->add_option("--unit", o->unit, "Unit of the CSV values")->group("Input");
   cmd->add_option("--gain", o->gain, "LSB per gauss or per g, for counts units")->group("Input");

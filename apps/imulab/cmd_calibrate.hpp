@@ -21,6 +21,7 @@ struct Options {
   std::string sensor;           // accel | mag | gyro | all
   std::string method = "best";  // best | thesis | reference
   std::string from;             // CSV, or a recording (.imrec)
+  std::string format = "csv";   // csv | sisfall (ADXL345 columns) | sisfall-mma8451q
   std::string unit;             // CSV unit
   double gain = 0.0;
   std::string columns;          // "2,3,4"

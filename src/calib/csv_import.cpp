@@ -116,9 +116,14 @@ Result<CsvData> parse_xyz_csv(const std::string& text, const std::string& src, c
   int time_col = -1;
   size_t width = 0;
   size_t last_data_line = 0;
+  size_t row_count = 0;  // data rows read, clipped ones included
   while (std::getline(in, line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (o.line_terminator) {
+      while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
+      if (!line.empty() && line.back() == o.line_terminator) line.pop_back();
+    }
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') {
       ++out.skipped_lines;
@@ -206,6 +211,7 @@ Result<CsvData> parse_xyz_csv(const std::string& text, const std::string& src, c
                                          std::to_string(width));
     }
     Vec3 v;
+    std::array<double, 3> raw{};  // as written in the file
     for (int a = 0; a < 3; ++a) {
       const std::string& f = fields[static_cast<size_t>(col[a])];
       const auto x = to_number(f);
@@ -213,6 +219,7 @@ Result<CsvData> parse_xyz_csv(const std::string& text, const std::string& src, c
         return csv_error(src, line_no, "column " + std::to_string(col[a] + 1) + " ('" + out.column_names[a] +
                                            "') is not a number: '" + f + "'");
       }
+      raw[a] = *x;
       v[a] = *x * factor;
     }
     if (time_col >= 0) {
@@ -233,12 +240,12 @@ Result<CsvData> parse_xyz_csv(const std::string& text, const std::string& src, c
     // log's ±32767 of a saturated gyro or accelerometer), not the quantity:
     // the row is left out (a fit through it would be pulled towards the
     // clip) and counted.
+    const size_t data_rows = row_count++;
     if (counts && o.exclude_saturated) {
       bool clipped = false;
       for (int a = 0; a < 3; ++a) {
-        const double raw = v[a] / factor;
-        clipped = clipped || raw >= kSaturatedCounts || raw <= -kSaturatedCounts ||
-                  (o.full_scale_counts > 0 && std::abs(raw) >= o.full_scale_counts);
+        clipped = clipped || std::abs(raw[a]) >= kSaturatedCounts ||
+                  (o.full_scale_counts > 0 && std::abs(raw[a]) >= o.full_scale_counts);
       }
       if (clipped) {
         if (out.saturated_rows++ == 0) out.first_saturated_line = line_no;
@@ -246,17 +253,43 @@ Result<CsvData> parse_xyz_csv(const std::string& text, const std::string& src, c
       }
     }
     if (time_col >= 0) out.t_s.push_back(*to_number(fields[static_cast<size_t>(time_col)]));
+    // By the rate, a row keeps its place in time when clipped rows before it are left out.
+    else if (o.sample_rate_hz) out.t_s.push_back(static_cast<double>(data_rows) / *o.sample_rate_hz);
     out.data_lines.push_back(line_no);
     last_data_line = line_no;
     out.xyz.push_back(v);
   }
   if (out.xyz.empty())
     return csv_error(src, 0, out.saturated_rows ? "every data row is saturated (at the end of the count range)" : "no data rows");
-  if (o.sample_rate_hz && out.t_s.empty()) {
-    out.t_s.reserve(out.xyz.size());
-    for (size_t k = 0; k < out.xyz.size(); ++k) out.t_s.push_back(static_cast<double>(k) / *o.sample_rate_hz);
-  }
   return out;
+}
+
+Result<SisFallSensor> parse_sisfall_sensor(const std::string& name) {
+  const std::string n = lower(name);
+  if (n == "adxl345") return SisFallSensor::Adxl345;
+  if (n == "mma8451q") return SisFallSensor::Mma8451q;
+  return make_error(ErrorKind::InvalidArgument, "unknown SisFall sensor '" + name + "' (adxl345, mma8451q)");
+}
+
+CsvImportOptions sisfall_options(SisFallSensor sensor) {
+  CsvImportOptions o;
+  o.delimiter = ',';
+  o.line_terminator = ';';
+  o.sample_rate_hz = kSisFallRate_hz;
+  o.unit = CsvUnit::CountsPerG;
+  switch (sensor) {
+    case SisFallSensor::Adxl345:
+      o.columns = std::array<int, 3>{1, 2, 3};
+      o.gain = 8192.0 / 32.0;  // 13 bits over 32 g
+      o.full_scale_counts = 4095.0;
+      break;
+    case SisFallSensor::Mma8451q:
+      o.columns = std::array<int, 3>{7, 8, 9};
+      o.gain = 16384.0 / 16.0;  // 14 bits over 16 g
+      o.full_scale_counts = 8191.0;
+      break;
+  }
+  return o;
 }
 
 Status check_magnitudes(const CsvData& d, const std::string& src, const std::string& declared) {

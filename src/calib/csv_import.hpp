@@ -46,7 +46,32 @@ struct CsvImportOptions {
   // 0: the declared range's end) is left out and counted (CsvData).
   bool exclude_saturated = true;
   double full_scale_counts = 0.0;
+  // Stripped from the end of every line before it is split (SisFall ends
+  // each row with ';'); 0: none.
+  char line_terminator = 0;
 };
+
+// SisFall (Sucerquia et al., Sensors 17(1):198, 2017; its Readme.txt):
+// ASCII, CRLF, no header, no time column, 200 Hz, nine integer columns a
+// line, the last ending in ';':
+//   1-3 ADXL345 x, y, z: 13 bits over ±16 g → 32/8192 g = 1/256 g per count
+//   4-6 ITG3200 x, y, z: 16 bits over ±2000 °/s → 4000/65536 °/s per count
+//       (the readme's formula; the datasheet's 1/14.375 °/s is 14 % larger)
+//   7-9 MMA8451Q x, y, z: 14 bits over ±8 g → 16/16384 g = 1/1024 g per count
+// Each chip's counts end at ±2^(bits−1): a count at or past 2^(bits−1) − 1 in
+// magnitude is taken as clipped (full_scale_counts).
+// The two accelerometers import (an accelerometer calibration's input); the
+// gyroscope's columns have no consumer that takes a CSV (calibrate gyro needs
+// the die temperature), its scale is stated here for whoever reads them.
+enum class SisFallSensor { Adxl345, Mma8451q };
+inline constexpr double kSisFallRate_hz = 200.0;
+inline constexpr std::array<int, 3> kSisFallGyroColumns{4, 5, 6};
+inline constexpr double kSisFallGyroLsbPerDps = 65536.0 / 4000.0;  // 16.384
+// "adxl345" | "mma8451q".
+Result<SisFallSensor> parse_sisfall_sensor(const std::string& name);
+// One accelerometer's import options: its three columns, counts per g
+// (256 or 1024), 200 Hz, the ';' terminator, its full scale (4095, 8191).
+CsvImportOptions sisfall_options(SisFallSensor sensor);
 
 struct CsvData {
   std::vector<Vec3> xyz;        // SI: µT or m/s²

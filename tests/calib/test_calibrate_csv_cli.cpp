@@ -173,3 +173,63 @@ TEST(CalibrateCsv, SisFallAccelerometerByColumnNumbersWithARate) {
   EXPECT_NE(r.err.find("distinct static poses"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("need at least 10"), std::string::npos) << r.err;
 }
+
+// --format sisfall on a file written here in SisFall's shape (nine integers,
+// ", " separated, ';' terminators, CRLF, no header, 200 Hz) with a known
+// ADXL345 bias: the fit finds it, the MMA8451Q's columns (no bias) give none,
+// and a clipped row (the ADXL345's 13-bit +4095) is left out and counted.
+TEST(CalibrateCsv, SisFallFormatOnAFileOfKnownBias) {
+  const Vec3 bias_g(0.05, 0.0, -0.03);
+  const double golden = 3.14159265358979323846 * (3.0 - std::sqrt(5.0));
+  std::string text;
+  int k = 0;
+  constexpr int kPoses = 14;
+  for (int p = 0; p < kPoses; ++p) {
+    const double z = 1.0 - 2.0 * (p + 0.5) / kPoses, r = std::sqrt(1.0 - z * z);
+    const Vec3 pose(r * std::cos(golden * p), r * std::sin(golden * p), z);
+    for (int i = 0; i < 700; ++i, ++k) {  // 0.5 s of a turn (a shake), then 3 s at rest, at 200 Hz
+      const bool turning = i < 100;
+      const Vec3 g = turning ? Vec3(pose + 0.5 * Vec3(std::sin(0.3 * k), std::cos(0.2 * k), std::sin(0.1 * k))) : pose;
+      // A deterministic wiggle of ~2 counts keeps the quantisation from biasing the means.
+      const Vec3 w(std::sin(0.9 * k), std::sin(1.7 * k + 1), std::sin(2.3 * k + 2));
+      const Vec3 adxl = (g + bias_g) * 256.0 + 2.0 * w, mma = g * 1024.0 + 4.0 * w;
+      const bool clip = k == 1800;  // at rest in the third pose
+      char line[160];
+      std::snprintf(line, sizeof line, "%4.0f,%4.0f,%4.0f,%4d,%4d,%4d,%4.0f,%4.0f,%4.0f;\r\n",
+                    clip ? 4095.0 : std::round(adxl.x()), std::round(adxl.y()), std::round(adxl.z()), 0, -3, 1,
+                    std::round(mma.x()), std::round(mma.y()), std::round(mma.z()));
+      text += line;
+    }
+  }
+  const std::string path = temp("sisfall_known.txt");
+  std::ofstream(path, std::ios::binary) << text;
+  auto a = run_command(calibrate({"accel", "--from", path, "--format", "sisfall", "--json"}));
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_NE(a.err.find("1 saturated row(s) (an axis at the chip's full scale, first on line 1801)"), std::string::npos)
+      << a.err;
+  const Vec3 bias = vec(json::parse(a.out)["bias"]) / 9.80665;
+  EXPECT_LT((bias - bias_g).norm(), 0.002) << bias.transpose();  // 2 mg: half a count
+  auto m = run_command(calibrate({"accel", "--from", path, "--format", "sisfall-mma8451q", "--json"}));
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  EXPECT_LT((vec(json::parse(m.out)["bias"]) / 9.80665).norm(), 0.002);
+  // The format sets the unit: giving one too is a usage error; mag has no SisFall input.
+  auto both = run_command(calibrate({"accel", "--from", path, "--format", "sisfall", "--unit", "g"}));
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_NE(both.err.find("--format sisfall sets the columns"), std::string::npos) << both.err;
+  auto mag = run_command(calibrate({"mag", "--from", path, "--format", "sisfall"}));
+  EXPECT_EQ(mag.exit_code, 2);
+  EXPECT_NE(mag.err.find("SisFall has no magnetometer"), std::string::npos) << mag.err;
+  std::filesystem::remove(path);
+}
+
+TEST(CalibrateCsv, SisFallFormatOnTheRealFile) {
+  const std::string path = rawlog("SisFall__D07_SA01_R01.txt");
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path << " (../shared/data absent)";
+  // Read by the format (no --unit/--columns/--rate): every row, and D07's too
+  // few distinct poses refused as by the column numbers above.
+  auto r = run_command(calibrate({"accel", "--from", path, "--format", "sisfall"}));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("distinct static poses"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("saturated"), std::string::npos) << r.err;
+}

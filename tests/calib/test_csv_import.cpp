@@ -151,3 +151,58 @@ TEST(CsvImport, RawlogsSisFallAccelerometerByColumnNumber) {
   std::nth_element(norms.begin(), norms.begin() + norms.size() / 2, norms.end());
   EXPECT_NEAR(norms[norms.size() / 2], 1.0, 0.03);
 }
+
+TEST(CsvImport, SisFallFormatStatedColumnMapCrlfAndTerminators) {
+  // Three SisFall rows as its files hold them (Readme.txt): nine integers,
+  // ", " separated and right-aligned, the last ending in ';', CRLF, no header.
+  const std::string text =
+      "  17,-255, -13,  -1,  -3,  18,  14,-996,  70;\r\n"
+      "   6,4095, -11, -34,  -9,  14,  13,-1002,  82;\r\n"
+      "   0,-260,  -7, -63, -11,  12,  13,-1007,  96;\r\n";
+  auto adxl = parse_xyz_csv(text, "sf.txt", sisfall_options(SisFallSensor::Adxl345));
+  ASSERT_TRUE(adxl.ok()) << adxl.error().to_string();
+  // Row 2 holds the ADXL345's 13-bit full scale (+4095): clipped, left out.
+  ASSERT_EQ(adxl->xyz.size(), 2u);
+  EXPECT_EQ(adxl->saturated_rows, 1u);
+  EXPECT_EQ(adxl->first_saturated_line, 2u);
+  EXPECT_EQ(adxl->xyz[0], Vec3(17, -255, -13) * (9.80665 / 256));  // 32 g / 2^13 per count
+  EXPECT_EQ(adxl->xyz[1], Vec3(0, -260, -7) * (9.80665 / 256));
+  EXPECT_EQ(adxl->t_s, (std::vector<double>{0.0, 0.01}));  // rows 0 and 2 at 200 Hz
+  // The MMA8451Q's last column carries the ';' terminator.
+  auto mma = parse_xyz_csv(text, "sf.txt", sisfall_options(SisFallSensor::Mma8451q));
+  ASSERT_TRUE(mma.ok()) << mma.error().to_string();
+  ASSERT_EQ(mma->xyz.size(), 3u);
+  EXPECT_EQ(mma->saturated_rows, 0u);
+  EXPECT_EQ(mma->xyz[2], Vec3(13, -1007, 96) * (9.80665 / 1024));  // 16 g / 2^14 per count
+  EXPECT_EQ(mma->column_names[2], "column 9");
+  // Without the terminator stripped, '70;' is not a number: row 1 is taken
+  // for a header and row 2 refused. The format matters.
+  CsvImportOptions plain = sisfall_options(SisFallSensor::Mma8451q);
+  plain.line_terminator = 0;
+  auto bad = parse_xyz_csv(text, "sf.txt", plain);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("line 2: column 9 ('70;') is not a number: '82;'"), std::string::npos) << bad.error().message;
+  EXPECT_TRUE(parse_sisfall_sensor("MMA8451Q").ok());
+  EXPECT_FALSE(parse_sisfall_sensor("itg3200").ok());
+}
+
+TEST(CsvImport, RawlogsSisFallBothAccelerometersByFormat) {
+  const std::string path = std::string(IMULAB_SHARED_DATA_DIR) + "/rawlogs/SisFall__D07_SA01_R01.txt";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path << " (../shared/data absent)";
+  auto adxl = load_xyz_csv(path, sisfall_options(SisFallSensor::Adxl345));
+  auto mma = load_xyz_csv(path, sisfall_options(SisFallSensor::Mma8451q));
+  ASSERT_TRUE(adxl.ok()) << adxl.error().to_string();
+  ASSERT_TRUE(mma.ok()) << mma.error().to_string();
+  ASSERT_EQ(adxl->xyz.size(), 2400u);
+  ASSERT_EQ(mma->xyz.size(), 2400u);
+  EXPECT_EQ(adxl->saturated_rows + mma->saturated_rows, 0u);  // sitting down slowly clips nothing
+  EXPECT_TRUE(check_magnitudes(*adxl, path, "sisfall").ok());
+  EXPECT_TRUE(check_magnitudes(*mma, path, "sisfall").ok());
+  // Known truth: both chips sit on the same body-worn board, so each sample's
+  // |a| must agree between them to within the chips' scale errors (a few %),
+  // which also checks the two counts-per-g of the stated map against each other.
+  std::vector<double> diff_g;
+  for (size_t i = 0; i < 2400; ++i) diff_g.push_back(std::abs(adxl->xyz[i].norm() - mma->xyz[i].norm()) / 9.80665);
+  std::nth_element(diff_g.begin(), diff_g.begin() + 1200, diff_g.end());
+  EXPECT_LT(diff_g[1200], 0.05) << "median ||a_adxl| - |a_mma|| in g";
+}
