@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <iterator>
 
 namespace imulab::bus {
 namespace {
@@ -21,13 +22,31 @@ bool matches(const FaultRule& rule, std::span<const I2cMessage> messages) {
 FaultBus::FaultBus(I2cBus& inner, std::function<bool(uint16_t)> reset_device)
     : inner_(inner), reset_device_(std::move(reset_device)) {}
 
-void FaultBus::add(FaultRule rule) { rules_.push_back({rule}); }
+size_t FaultBus::add(FaultRule rule) {
+  rules_.push_back({rule});
+  return rules_.size() - 1;
+}
+void FaultBus::remove(size_t id) {
+  if (id < rules_.size()) rules_[id].armed = false;
+}
 void FaultBus::clear() { rules_.clear(); }
 
+// Calls f(byte, index) for every byte read from `address`, in order.
+template <class F>
+void for_each_read_byte(std::span<I2cMessage> messages, uint16_t address, F&& f) {
+  size_t index = 0;
+  for (auto& m : messages) {
+    if (m.direction != Direction::Read || m.address != address) continue;
+    for (auto& b : m.data) f(b, index++);
+  }
+}
+
 Status FaultBus::transfer(std::span<I2cMessage> messages) {
-  const FaultRule* corrupt = nullptr;
+  // Rules that change what is read, applied after the transfer.
+  Armed* on_read[4] = {};
+  size_t n_on_read = 0;
   for (auto& a : rules_) {
-    if (!matches(a.rule, messages)) continue;
+    if (!a.armed || !matches(a.rule, messages)) continue;
     if (a.seen++ < a.rule.skip || a.fired >= a.rule.count) continue;
     ++a.fired;
     ++injected_;
@@ -43,18 +62,45 @@ Status FaultBus::transfer(std::span<I2cMessage> messages) {
         if (reset_device_) reset_device_(a.rule.address);
         break;
       case FaultRule::Kind::CorruptByte:
-        corrupt = &a.rule;
+      case FaultRule::Kind::StuckData:
+      case FaultRule::Kind::ClearBits:
+        if (n_on_read < std::size(on_read)) on_read[n_on_read++] = &a;
         break;
     }
   }
   Status st = inner_.transfer(messages);
-  if (st && corrupt != nullptr) {
-    size_t index = 0;
-    for (auto& m : messages) {
-      if (m.direction != Direction::Read || m.address != corrupt->address) continue;
-      for (auto& b : m.data) {
-        if (index++ == corrupt->byte_index) b ^= corrupt->xor_mask;
-      }
+  if (!st) return st;
+  for (size_t i = 0; i < n_on_read; ++i) {
+    Armed& a = *on_read[i];
+    const FaultRule& r = a.rule;
+    switch (r.kind) {
+      case FaultRule::Kind::CorruptByte:
+        for_each_read_byte(messages, r.address, [&](uint8_t& b, size_t k) {
+          if (k == r.byte_index) b ^= r.xor_mask;
+        });
+        break;
+      case FaultRule::Kind::ClearBits:
+        for_each_read_byte(messages, r.address, [&](uint8_t& b, size_t k) {
+          if (k == r.byte_index) b &= static_cast<uint8_t>(~r.xor_mask);
+        });
+        break;
+      case FaultRule::Kind::StuckData:
+        // Read bytes from `byte_index` on are frozen: the first time a byte
+        // position is read while the rule is armed it is recorded, later
+        // reads hand that back (a chip whose output registers stopped
+        // updating). Bytes before `byte_index` (a status byte in the same
+        // burst) stay live.
+        for_each_read_byte(messages, r.address, [&](uint8_t& b, size_t k) {
+          if (k < r.byte_index) return;
+          const size_t i = k - r.byte_index;
+          if (i < a.frozen.size()) {
+            b = a.frozen[i];
+          } else if (i == a.frozen.size()) {
+            a.frozen.push_back(b);
+          }
+        });
+        break;
+      default: break;
     }
   }
   return st;

@@ -1,6 +1,7 @@
 // Fault injection between a driver and any bus: refuse an address or one
 // register (NACK), time out, corrupt a byte read, or power-cycle a device
-// mid-run. Used by the conformance suite to prove that every failure
+// mid-run, freeze a register's bytes (stuck data) or hold status bits at 0
+// (a data-ready bit that is never set). Used by the conformance suite to prove that every failure
 // surfaces as an error naming the chip and register, and by soak tests.
 #pragma once
 
@@ -21,6 +22,8 @@ struct FaultRule {
     Timeout,       // the transfer times out (ETIMEDOUT), nothing is read
     CorruptByte,   // the transfer succeeds but read byte `byte_index` is XORed with `xor_mask`
     ResetDevice,   // the device is power-cycled just before the transfer
+    StuckData,     // the transfer succeeds but read bytes from `byte_index` on are those first read under the rule
+    ClearBits,     // the transfer succeeds but read byte `byte_index` has the bits of `xor_mask` cleared
   };
   Kind kind = Kind::NackAddress;
   uint16_t address = 0;
@@ -30,15 +33,19 @@ struct FaultRule {
   uint64_t skip = 0;  // let this many matching transfers through first
   uint64_t count = std::numeric_limits<uint64_t>::max();  // then fire this many times
   size_t byte_index = 0;
-  uint8_t xor_mask = 0xFF;
+  uint8_t xor_mask = 0xFF;  // CorruptByte: XORed in; ClearBits: cleared
 };
 
 class FaultBus final : public I2cBus {
  public:
   // `reset_device` power-cycles the device at an address (EmulatedBus::reset_device).
   explicit FaultBus(I2cBus& inner, std::function<bool(uint16_t)> reset_device = {});
-  void add(FaultRule rule);
+  // Returns the rule's id (for fired() and remove()).
+  size_t add(FaultRule rule);
+  // Disarms one rule (a time-limited fault ends); its fired() count stays.
+  void remove(size_t id);
   void clear();
+  uint64_t fired(size_t id) const { return id < rules_.size() ? rules_[id].fired : 0; }
   uint64_t injected() const { return injected_; }  // faults fired so far
 
   Status transfer(std::span<I2cMessage> messages) override;
@@ -49,6 +56,8 @@ class FaultBus final : public I2cBus {
     FaultRule rule;
     uint64_t seen = 0;
     uint64_t fired = 0;
+    bool armed = true;
+    std::vector<uint8_t> frozen;  // StuckData: the read bytes at the first firing
   };
   I2cBus& inner_;
   std::function<bool(uint16_t)> reset_device_;

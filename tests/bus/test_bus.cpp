@@ -108,6 +108,29 @@ TEST_F(Fixture, FaultBusTimeoutCorruptionAndReset) {
   EXPECT_EQ(*io.read_u8(0x01), 0x10);  // back to its reset value
 }
 
+TEST_F(Fixture, FaultBusStuckDataAndClearedBitsUntilRemoved) {
+  FaultBus faults(bus);
+  RegisterIo io(faults, 0x40, "TOY@0x40");
+  ASSERT_TRUE(io.write_u8(0x01, 0x11).ok());
+  const size_t stuck = faults.add({.kind = FaultRule::Kind::StuckData, .address = 0x40, .reg = 0x01});
+  EXPECT_EQ(*io.read_u8(0x01), 0x11);  // first firing: what the register holds, frozen
+  ASSERT_TRUE(io.write_u8(0x01, 0x22).ok());  // (a write is a matching transfer too: it fires, reads nothing)
+  EXPECT_EQ(*io.read_u8(0x01), 0x11);
+  EXPECT_EQ(chip->peek(0x01), 0x22);  // the chip has the new value; the bus hands back the old
+  faults.remove(stuck);
+  EXPECT_EQ(*io.read_u8(0x01), 0x22);
+  EXPECT_EQ(faults.fired(stuck), 3u);
+
+  const size_t masked = faults.add({.kind = FaultRule::Kind::ClearBits, .address = 0x40, .reg = 0x00, .xor_mask = 0x05});
+  EXPECT_EQ(*io.read_u8(0x00), 0xA0);  // 0xA5 with bits 0 and 2 held at 0
+  EXPECT_EQ(*io.read_u8(0x00), 0xA0);
+  EXPECT_EQ(*io.read_u8(0x01), 0x22);  // another register is untouched
+  faults.remove(masked);
+  EXPECT_EQ(*io.read_u8(0x00), 0xA5);
+  EXPECT_EQ(faults.fired(masked), 2u);
+  EXPECT_EQ(faults.injected(), 5u);
+}
+
 TEST_F(Fixture, TraceRecordsBytesAndOutcome) {
   std::vector<TraceEntry> log;
   TraceBus trace(bus, clock, [&](const TraceEntry& e) { log.push_back(e); });
