@@ -112,6 +112,23 @@ void Acquisition::note_error(SensorId s, const Error& e) {
 
 void Acquisition::empty_poll(SensorId s) {
   ++c(s).empty_polls;
+  State& st = state_[devices::sensor_index(s)];
+  if (st.has_sample && !st.stalled && poll_start_ - st.last_sample > st.period * kStallPeriods) {
+    st.stalled = true;
+    ++c(s).stalls;
+  }
+  // A silent magnetometer is re-checked anyway, one register per output
+  // period: its re-check otherwise rides on its reads (service_mag), and an
+  // HMC5883L reset behind the driver's back comes up in single-measurement
+  // mode (MR reset value 0x01, DS p.14 Table 10): one measurement, then RDY
+  // never again, so the re-check that would find the reset never ran (the
+  // soak found it dead for good after one reset). Reading MR locks the data
+  // registers (DS p.16), which costs nothing while no data come; the driver
+  // releases a stale lock when data come back.
+  if (st.stalled && config_.recheck_config && s == SensorId::Mag && poll_start_ - st.last_stall_check >= st.period) {
+    st.last_stall_check = poll_start_;
+    recheck(s);
+  }
   state_[devices::sensor_index(s)].last_empty_poll = poll_start_;
   // Poll again next cycle, behind the sensors that fell due before: a chip
   // that is not ready yet must not keep the head of the queue (and the
@@ -128,6 +145,18 @@ void Acquisition::push(SensorId s, const VectorSample& v, std::optional<double> 
   SensorCounters& k = c(s);
   k.reconfigurations = v.counters.reconfigurations;
   if (v.saturated()) ++k.saturated;
+  State& st = state_[devices::sensor_index(s)];
+  st.has_sample = true;
+  st.stalled = false;
+  st.last_sample = clock_.now();
+  if ((v.flags & (kSaturatedX | kSaturatedY | kSaturatedZ | kOverflow)) != 0) {
+    st.repeats = 0;
+  } else if (v.raw == st.last_raw) {
+    if (++st.repeats == kStuckRepeats) ++k.stuck;
+  } else {
+    st.repeats = 0;
+  }
+  st.last_raw = v.raw;
   if (ring_.try_push(r)) {
     ++k.samples;
   } else {

@@ -109,8 +109,23 @@ struct SensorCounters {
   uint64_t reconfigurations = 0;  // the driver's count (chip found reset, configured again)
                                   // as of its newest sample
   uint64_t config_checks = 0;  // configuration registers re-read
+  // A poll found nothing more than kStallPeriods output periods after the
+  // last sample: counted once per silence (a data-ready bit that is never
+  // set, a chip reset into standby). Samples the chip made meanwhile are lost.
+  uint64_t stalls = 0;
+  // The raw counts came unchanged kStuckRepeats times in a row (frozen data
+  // registers); counted once per run of repeats. Samples flagged saturated
+  // or overflowed do not count: a clipped axis legitimately repeats.
+  uint64_t stuck = 0;
   std::optional<ErrorNote> last_error;
 };
+
+// A live chip's noise changes at least one axis's counts from sample to
+// sample; 16 identical in a row (0.16 s at 100 Hz, 5 s at 3 Hz) does not
+// happen by chance at the emulated noise levels (the soak's fault-free
+// stretches, tests/soak, count none in hours), but a frozen register does.
+inline constexpr uint64_t kStuckRepeats = 16;
+inline constexpr int64_t kStallPeriods = 3;
 
 struct AcquisitionCounters {
   uint64_t cycles = 0;
@@ -148,6 +163,12 @@ class Acquisition {
     Nanos grid{0};             // when the chip made its last sample read (estimate)
     Nanos last_empty_poll{0};  // start of the last poll that found nothing
     bool retry_pending = false;  // the last poll or re-check failed
+    bool has_sample = false;
+    Nanos last_sample{0};      // when the last sample was read (acquisition time)
+    bool stalled = false;      // counted in stalls, no sample since
+    Nanos last_stall_check{0}; // last re-check of a stalled magnetometer
+    std::array<int16_t, 3> last_raw{};
+    uint64_t repeats = 0;      // samples in a row with last_raw
   };
   // Polls one sensor and pushes what it has; true when samples came.
   bool service(SensorId s);

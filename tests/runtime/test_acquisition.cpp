@@ -314,3 +314,36 @@ TEST_F(AcquisitionTest, AFullRingDropsAndCountsSamplesTheProducerNeverWaits) {
   }
   EXPECT_TRUE(found);
 }
+
+TEST_F(AcquisitionTest, AMagnetometerResetIntoSingleMeasurementModeIsFoundAndReconfigured) {
+  // An HMC5883L power-cycled behind the driver's back comes up in
+  // single-measurement mode (MR 0x01, DS p.14 Table 10): one measurement,
+  // then RDY never again. Its re-check rides on its reads, so only the
+  // stall re-check finds it (tests/soak found it dead for good before).
+  Rig rig(hmc5883l::OutputRate::k15Hz);
+  SampleRing ring(4096);
+  Acquisition acq(rig.devices(), rig.clock, ring, {});
+  ASSERT_TRUE(acq.initialise().ok());
+  auto run_for = [&](double seconds) {
+    for (int i = 0; i < int(seconds * 400); ++i) {
+      rig.clock.sleep_until(rig.clock.now() + Nanos(2'500'000));
+      acq.cycle();
+    }
+  };
+  run_for(2.0);
+  // Three resets, each a different number of magnetometer reads after the
+  // last, so the round-robin re-check stands at each of CRA, CRB and MR
+  // once: whichever register it reads next must lead to the reset.
+  for (uint64_t k = 1; k <= 3; ++k) {
+    run_for(double(k) / 15.0);
+    const uint64_t before = acq.counters()[SensorId::Mag].samples;
+    ASSERT_TRUE(rig.stick->bus().reset_device(0x1E));
+    run_for(3.0);
+    EXPECT_EQ(rig.mag->counters().reconfigurations, k);
+    // 15 Hz for 3 s, less what the reset and the stall cost (< 1 s).
+    EXPECT_GT(acq.counters()[SensorId::Mag].samples - before, 30u) << "reset " << k;
+  }
+  EXPECT_EQ(acq.counters()[SensorId::Mag].errors, 0u);
+  std::printf("magnetometer: stalls %llu, config mismatches %llu\n", (unsigned long long)acq.counters()[SensorId::Mag].stalls,
+              (unsigned long long)rig.mag->counters().config_mismatches);
+}
