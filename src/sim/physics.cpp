@@ -243,7 +243,8 @@ Vec3 Physics::specific_force_board_mps2(Nanos t) const {
 
 Vec3 Physics::earth_field_board_uT(Nanos t) const {
   const MotionState s = motion_->at(t);
-  return errors_.soft_iron * (s.orientation.conjugate() * field_enu_uT_) + errors_.hard_iron_uT;
+  const Vec3 b = errors_.soft_iron * (s.orientation.conjugate() * field_enu_uT_) + errors_.hard_iron_uT;
+  return disturbance_uT_ ? Vec3(b + disturbance_uT_(t)) : b;
 }
 
 double Physics::die_temperature_c(Nanos t) const {

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <random>
 #include <vector>
@@ -144,6 +145,11 @@ class Physics : public std::enable_shared_from_this<Physics> {
   Physics(const Site& site, const ErrorModels& errors, std::shared_ptr<const MotionProfile> motion, uint64_t seed);
 
   void set_motion(std::shared_ptr<const MotionProfile> motion) { motion_ = std::move(motion); }
+  // A field added to the Earth's and the board's own in the board frame, µT,
+  // as a function of time: a magnet passing by, a motor starting. Empty
+  // (the default) = none. It goes through the magnetometer's error model
+  // like the rest of the field.
+  void set_field_disturbance(std::function<Vec3(Nanos)> board_uT) { disturbance_uT_ = std::move(board_uT); }
   MotionState truth(Nanos t) const { return motion_->at(t); }
 
   // Ground truth in the board frame, before any sensor error.
@@ -174,6 +180,7 @@ class Physics : public std::enable_shared_from_this<Physics> {
   Vec3 field_enu_uT_;
   double declination_deg_;
   uint64_t temperature_inputs_ = 0;
+  std::function<Vec3(Nanos)> disturbance_uT_;
 };
 
 }  // namespace imulab::sim

@@ -74,6 +74,22 @@ TEST(Physics, EarthFieldComesFromWmmAndTurnsWithTheBoard) {
   EXPECT_NEAR(p->declination_deg(), w->declination_deg, 1e-12);
 }
 
+TEST(Physics, AFieldDisturbanceAddsToTheEarthFieldOnlyWhileItLasts) {
+  // A magnet passing by (tests/soak): 500 µT along board X between 1 s and 2 s.
+  auto p = make(ideal());
+  const Vec3 earth = p->mag_input()->sample(Nanos(0), 1.0);
+  p->set_field_disturbance([](Nanos t) {
+    return t >= from_seconds(1.0) && t < from_seconds(2.0) ? Vec3(500.0, 0.0, 0.0) : Vec3(Vec3::Zero());
+  });
+  auto in = p->mag_input();
+  const Vec3 before = in->sample(from_seconds(0.5), 1.0), during = in->sample(from_seconds(1.5), 1.0),
+             after = in->sample(from_seconds(2.5), 1.0);
+  EXPECT_NEAR((before - earth).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(during.x() - earth.x(), 500.0, 1e-9);
+  EXPECT_NEAR(during.y() - earth.y(), 0.0, 1e-9);
+  EXPECT_NEAR((after - earth).norm(), 0.0, 1e-9);
+}
+
 TEST(Physics, SameSeedSameStreamsDifferentSeedDifferent) {
   ErrorModels e;  // defaults: noisy
   auto a = make(e, Quat::Identity(), 42)->gyro_input();
