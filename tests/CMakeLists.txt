@@ -33,7 +33,7 @@ endif()
 
 foreach(dir sim probe devices/adxl345 devices/hmc5883l devices/qmc5883l devices/itg3200 preload app
             estimation calib fusion runtime record replay processing stats eval web report study serve
-            fuzz iio mqtt packaging)
+            fuzz iio mqtt packaging soak)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
