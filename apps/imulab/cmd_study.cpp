@@ -28,6 +28,7 @@ struct StudyCliOptions {
   std::string config;
   std::string from;
   std::vector<std::string> only;
+  std::string calibration;  // --calibration FILE
   std::string bus;
   bool guided = false;
   int sim_shake = 0;
@@ -138,6 +139,14 @@ int run_study_command(const StudyCliOptions& c) {
     o.seed = cfg->seed;
   }
   if (c.seed) o.seed = *c.seed;
+  if (!c.calibration.empty()) {
+    auto loaded = load_calibration_option(c.calibration);
+    if (!loaded) return report_failure("study", loaded.error());
+    o.calibration = std::move(loaded->file);
+    o.calibration_id = loaded->id;
+    std::fprintf(stderr, "imulab study: the experiments after the first apply %s, not the study's own calibration\n",
+                 loaded->id.c_str());
+  }
   if (c.guided || (!c.bus.empty() && c.bus != "sim")) return run_guided_command(c, std::move(o));
   if (c.sim_shake > 0)
     return report_failure("study", make_error(ErrorKind::InvalidArgument, "--sim-shake needs --guided"));
@@ -212,6 +221,11 @@ void add_study_command(CLI::App& app, int& exit_code) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--from", o->from, "Re-analyse the study recordings in this folder instead of acquiring");
   cmd->add_option("--only", o->only, "Run only these experiments (repeatable)");
+  cmd->add_option("--calibration", o->calibration,
+                  "Apply this calibration file (imulab calibrate --out) in the experiments after the first, instead "
+                  "of the one experiment 1 makes (which is still made and reported, to compare)")
+      ->type_name("FILE")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--bus", o->bus, "sim (default: the virtual rig); /dev/i2c-N: the guided study on the board");
   cmd->add_flag("--guided", o->guided, "The guided study on the emulator: prompts, Enter, rest detection, resume "
                 "(the emulated operator moves the rig); the default on hardware");

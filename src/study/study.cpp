@@ -203,6 +203,15 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
 
   StudyResult r;
   Context ctx;
+  // A given calibration replaces experiment 1's sections that it has, before
+  // the first experiment and again after experiment 1 has made its own.
+  const auto apply_given = [&] {
+    if (!o.calibration) return;
+    if (o.calibration->accel) ctx.ours.accel = o.calibration->accel;
+    if (o.calibration->mag) ctx.ours.mag = o.calibration->mag;
+    if (o.calibration->gyro) ctx.ours.gyro = o.calibration->gyro;
+  };
+  apply_given();
   report::Document doc;
   doc.title = "imulab study — reliability and precision of the SparkFun 9DOF Sensor Stick";
   doc.subtitle = "The thesis's experiments (2016) on " +
@@ -213,7 +222,8 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
   doc.provenance = {{"program", "imulab 0.1.0"},
                     {"source", o.from ? "recordings in " + o.from->string() : !o.source.empty() ? o.source : "emulated sensor stick"},
                     {"seed", std::to_string(o.seed)},
-                    {"mode", o.quick ? "quick" : "default"}};
+                    {"mode", o.quick ? "quick" : "default"},
+                    {"calibration", o.calibration ? o.calibration_id : "experiment 1's (the study's own)"}};
   report::Section intro{"about", "About this report", {}};
   intro.blocks.push_back(report::Paragraph{
       "Each section is one experiment of the thesis (SPEC §3), reproduced: its tables beside the thesis's "
@@ -271,6 +281,7 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
     ex[e.name] = analysis->results;
     files[e.name] = fs::relative(path, o.from ? *o.from : o.out).string();
     ctx.results[e.name] = analysis->results;
+    apply_given();
     doc.sections.push_back(std::move(analysis->section));
     report_stage(Stage::Done, 1.0);
   }
@@ -302,7 +313,10 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
                {"source", !o.source.empty() ? o.source : o.from ? "recordings" : "emulator"},
                {"recordings", files},
                {"experiments", ex},
-               {"conclusions", concl}};
+               {"conclusions", concl},
+               // Which calibration the experiments after the first applied.
+               {"calibration", o.calibration ? json{{"source", "file"}, {"id", o.calibration_id}}
+                                             : json{{"source", "experiment 1"}}}};
   IMULAB_TRY(write_text(o.out / "results.json", r.results.dump(2) + "\n"));
   IMULAB_TRY(write_text(o.out / "report.html", report::render_html(doc)));
   IMULAB_TRY(write_text(o.out / "report.json", report::to_json(doc).dump(1) + "\n"));

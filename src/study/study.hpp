@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "calib/calibration_file.hpp"
 #include "core/result.hpp"
 #include "report/document.hpp"
 #include "sim/stick.hpp"
@@ -34,6 +35,11 @@ struct StudyOptions {
   // empty: the emulator's rig script with these options.
   std::string identity;
   std::string source;  // results.json "source" ("" : emulator / recordings)
+  // --calibration FILE: the calibration the later experiments apply, in
+  // place of experiment 1's (which still runs and is reported); its id
+  // ("NAME created DATE crc32 X") goes into results.json and the report.
+  std::optional<calib::CalibrationFile> calibration;
+  std::string calibration_id;
 };
 
 enum class Stage { Recording, Reusing, Analysing, Done };
