@@ -22,14 +22,24 @@ bool matches(const FaultRule& rule, std::span<const I2cMessage> messages) {
 FaultBus::FaultBus(I2cBus& inner, std::function<bool(uint16_t)> reset_device)
     : inner_(inner), reset_device_(std::move(reset_device)) {}
 
-size_t FaultBus::add(FaultRule rule) {
+size_t FaultBus::add(FaultRule rule, bool armed) {
   rules_.push_back({rule});
+  rules_.back().armed = armed;
+  if (armed) live_.push_back(rules_.size() - 1);
   return rules_.size() - 1;
+}
+void FaultBus::arm(size_t id) {
+  if (id >= rules_.size() || rules_[id].armed) return;
+  rules_[id].armed = true;
+  live_.push_back(id);
 }
 void FaultBus::remove(size_t id) {
   if (id < rules_.size()) rules_[id].armed = false;
 }
-void FaultBus::clear() { rules_.clear(); }
+void FaultBus::clear() {
+  rules_.clear();
+  live_.clear();
+}
 
 // Calls f(byte, index) for every byte read from `address`, in order.
 template <class F>
@@ -45,8 +55,18 @@ Status FaultBus::transfer(std::span<I2cMessage> messages) {
   // Rules that change what is read, applied after the transfer.
   Armed* on_read[4] = {};
   size_t n_on_read = 0;
-  for (auto& a : rules_) {
-    if (!a.armed || !matches(a.rule, messages)) continue;
+  // Forget the rules that can no longer fire (removed, count used up), in
+  // order: a soak adds a one-transfer rule per fault, hours of them, and
+  // every transfer would walk them all.
+  size_t w = 0;
+  for (size_t id : live_) {
+    const Armed& a = rules_[id];
+    if (a.armed && a.fired < a.rule.count) live_[w++] = id;
+  }
+  live_.resize(w);
+  for (size_t id : live_) {
+    Armed& a = rules_[id];
+    if (!matches(a.rule, messages)) continue;
     if (a.seen++ < a.rule.skip || a.fired >= a.rule.count) continue;
     ++a.fired;
     ++injected_;

@@ -40,8 +40,11 @@ class FaultBus final : public I2cBus {
  public:
   // `reset_device` power-cycles the device at an address (EmulatedBus::reset_device).
   explicit FaultBus(I2cBus& inner, std::function<bool(uint16_t)> reset_device = {});
-  // Returns the rule's id (for fired() and remove()).
-  size_t add(FaultRule rule);
+  // Returns the rule's id (for fired(), arm() and remove()). A rule added
+  // disarmed waits for arm(): a schedule can be laid out (and its memory
+  // taken) before the run.
+  size_t add(FaultRule rule, bool armed = true);
+  void arm(size_t id);
   // Disarms one rule (a time-limited fault ends); its fired() count stays.
   void remove(size_t id);
   void clear();
@@ -62,6 +65,7 @@ class FaultBus final : public I2cBus {
   I2cBus& inner_;
   std::function<bool(uint16_t)> reset_device_;
   std::vector<Armed> rules_;
+  std::vector<size_t> live_;  // ids of the rules that may still fire, in the order added
   uint64_t injected_ = 0;
 };
 

@@ -129,6 +129,14 @@ TEST_F(Fixture, FaultBusStuckDataAndClearedBitsUntilRemoved) {
   EXPECT_EQ(*io.read_u8(0x00), 0xA5);
   EXPECT_EQ(faults.fired(masked), 2u);
   EXPECT_EQ(faults.injected(), 5u);
+
+  // Laid out disarmed, fired only once armed.
+  const size_t later = faults.add({.kind = FaultRule::Kind::NackAddress, .address = 0x40, .count = 1}, false);
+  EXPECT_TRUE(io.read_u8(0x00).ok());
+  faults.arm(later);
+  EXPECT_FALSE(io.read_u8(0x00).ok());
+  EXPECT_TRUE(io.read_u8(0x00).ok());  // count used up
+  EXPECT_EQ(faults.fired(later), 1u);
 }
 
 TEST_F(Fixture, TraceRecordsBytesAndOutcome) {

@@ -298,7 +298,9 @@ SoakReport run_soak(const SoakConfig& config) {
     }
     return s;
   };
-  auto start_fault = [&](size_t i) {
+  // Every rule laid out disarmed before the run (its memory taken before
+  // the RSS is watched), armed when its fault starts.
+  auto make_rule = [&](size_t i) {
     const Fault& f = ledger[i];
     const uint16_t a = address_of(f.sensor);
     bus::FaultRule r;
@@ -331,7 +333,11 @@ SoakReport run_soak(const SoakConfig& config) {
       case FaultKind::Saturation:
       case FaultKind::Magnet: return;  // in the physics
     }
-    rule[i] = faults.add(r);
+    rule[i] = faults.add(r, false);
+  };
+  for (size_t i = 0; i < ledger.size(); ++i) make_rule(i);
+  auto start_fault = [&](size_t i) {
+    if (rule[i] != SIZE_MAX) faults.arm(rule[i]);
   };
   size_t next_action = 0;
   auto check_episode = [&](size_t i) {
