@@ -91,6 +91,9 @@ const char* kCsvChip = "unknown (CSV import)";
 Result<AccelInput> file_accel(const Options& o, const calib::RecordingInputs* rec) {
   AccelInput in;
   if (rec != nullptr) {
+    if (rec->accel_saturated > 0)
+      std::fprintf(stderr, "imulab calibrate: %s: %zu saturated accelerometer sample(s) left out of the fit\n",
+                   o.from.c_str(), rec->accel_saturated);
     if (rec->accel.empty()) return usage(o.from + ": the recording holds no accelerometer samples");
     in.samples = rec->accel;
     in.chip_id = rec->accel_chip_id;
@@ -125,6 +128,9 @@ Result<MagInput> file_mag(const Options& o, const calib::RecordingInputs* rec) {
 Result<GyroInput> file_gyro(const Options& o, const calib::RecordingInputs* rec) {
   if (rec == nullptr)
     return usage("calibrate gyro --from needs a recording (imulab record): a CSV has no die temperature");
+  if (rec->gyro_saturated > 0)
+    std::fprintf(stderr, "imulab calibrate: %s: %zu saturated gyroscope sample(s) left out of the fit\n",
+                 o.from.c_str(), rec->gyro_saturated);
   if (rec->gyro.empty())
     return usage(o.from + ": the recording holds no gyroscope samples with a die temperature");
   GyroInput in;

@@ -80,6 +80,10 @@ Result<RecordingInputs> load_recording_inputs(const std::string& path) {
     const double t_s = to_seconds(r.sample.t);
     switch (r.sensor) {
       case record::SensorId::Accel:
+        if (r.sample.saturated()) {
+          ++in.accel_saturated;
+          break;
+        }
         in.accel.push_back({t_s, r.sample.value});
         gravity.push_back({t_s, r.sample.value});
         break;
@@ -92,7 +96,9 @@ Result<RecordingInputs> load_recording_inputs(const std::string& path) {
         }
         break;
       case record::SensorId::Gyro:
-        if (r.temperature_c) {
+        if (r.sample.saturated()) {
+          ++in.gyro_saturated;
+        } else if (r.temperature_c) {
           in.gyro.push_back({t_s, r.sample.value, *r.temperature_c});
         } else {
           ++in.gyro_skipped;

@@ -24,6 +24,10 @@ struct RecordingInputs {
   std::vector<Vec3> mag_uT;          // overflowed samples (kOverflow, NaN axes) left out
   std::vector<GyroRateSample> gyro;  // samples without a die temperature left out
   size_t mag_skipped = 0, gyro_skipped = 0;
+  // Samples the driver flagged saturated (an axis at the end of its range:
+  // the value is the range's end, not the quantity), left out of accel and
+  // gyro: a fit through them is pulled towards the clip.
+  size_t accel_saturated = 0, gyro_saturated = 0;
   // "ADXL345 DEVID=0xE5", "HMC5883L ID=H43", "ITG-3200 WHO_AM_I=0x68"; "" when
   // the header does not list the chip.
   std::string accel_chip_id, mag_chip_id, gyro_chip_id;

@@ -269,6 +269,14 @@ TEST(BadInputs, SaturatedSamplesAreLeftOutAndCounted) {
   auto b = run_command({imulab_binary(), "allan", removed, "--json"});
   ASSERT_EQ(b.exit_code, 0) << b.err;
   EXPECT_EQ(a.out.substr(a.out.find("\"samples\"")), b.out.substr(b.out.find("\"samples\"")));
+  // calibrate gyro --from the same recordings: the fit is the one without them.
+  auto g1 = run_command({imulab_binary(), "calibrate", "gyro", "--from", flagged, "--json"});
+  ASSERT_EQ(g1.exit_code, 0) << g1.err;
+  EXPECT_NE(g1.err.find("3 saturated gyroscope sample(s) left out of the fit"), std::string::npos) << g1.err;
+  auto g2 = run_command({imulab_binary(), "calibrate", "gyro", "--from", removed, "--json"});
+  ASSERT_EQ(g2.exit_code, 0) << g2.err;
+  EXPECT_EQ(g2.err.find("saturated"), std::string::npos) << g2.err;
+  EXPECT_EQ(g1.out, g2.out);
   // Five in a row: refused as a gap.
   const std::string run5 = altered("saturated_run", [&](S& g) {
     for (size_t i = 1000; i < 1005; ++i) g[i].sample.flags |= imulab::devices::kSaturatedZ;
