@@ -302,8 +302,8 @@ Result<runtime::LoopSummary> run_loop(LoopInput& in, const LoopOptions& o, const
     if (!sc) continue;
     std::string health;
     if (const runtime::SensorCounters* a = source.acquisition_counters(sensor))
-      health = fmt::format(", {} saturated, {} retried, {} reconfigurations", a->saturated, a->retries,
-                           a->reconfigurations);
+      health = fmt::format(", {} saturated, {} retried, {} reconfigurations, {} stalls, {} stuck", a->saturated,
+                           a->retries, a->reconfigurations, a->stalls, a->stuck);
     std::fprintf(stderr, "imulab %s: %s: %llu samples, %llu dropped, %llu errors%s\n", command,
                  devices::sensor_name(sensor), static_cast<unsigned long long>(sc->samples),
                  static_cast<unsigned long long>(sc->dropped), static_cast<unsigned long long>(sc->errors),

@@ -363,7 +363,7 @@ TEST(Run, LiveLinesAtTheDisplayRateAndTheLoopStatistics) {
   EXPECT_NE(r.err.find("skipped periods"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("accelerometer: 300 samples"), std::string::npos) << r.err;  // 100 Hz × 3 s
   // The health of each sensor in the summary (a level board: nothing clipped, no fault).
-  EXPECT_NE(r.err.find("accelerometer: 300 samples, 0 dropped, 0 errors, 0 saturated, 0 retried, 0 reconfigurations"),
+  EXPECT_NE(r.err.find("accelerometer: 300 samples, 0 dropped, 0 errors, 0 saturated, 0 retried, 0 reconfigurations, 0 stalls, 0 stuck"),
             std::string::npos)
       << r.err;
 }
