@@ -120,8 +120,10 @@ for (const [sensor, rate] of [["accel", "accelerometer 100 Hz"], ["gyro", "gyros
   console.log(row("browser, message event", arrival));
   console.log(row("browser, next drawn frame", draw));
   console.log(row("C++ client (baseline)", base));
-  console.log(`    goal p99 < 50 ms: arrival ${(arrival.p99_ms / 50).toFixed(2)} of it, draw ${(draw.p99_ms / 50).toFixed(2)} of it: ` +
-              `${draw.p99_ms < 50 ? "met" : "NOT met"}` +
+  // The issue's goal is sample to browser: the message in the page (arrival).
+  // Drawn adds the wait for the next render, which depends on the GPU: reported beside it.
+  console.log(`    goal p99 < 50 ms, sample to browser: arrival ${(arrival.p99_ms / 50).toFixed(2)} of it: ` +
+              `${arrival.p99_ms < 50 ? "met" : "NOT met"} (drawn: ${(draw.p99_ms / 50).toFixed(2)} of it)` +
               `;  browser / C++: p50 ${(arrival.p50_ms / base.p50_ms).toFixed(2)} (draw ${(draw.p50_ms / base.p50_ms).toFixed(2)}), ` +
               `p99 ${(arrival.p99_ms / base.p99_ms).toFixed(2)} (draw ${(draw.p99_ms / base.p99_ms).toFixed(2)})`);
 }
