@@ -42,6 +42,18 @@ Error usage(const std::string& message) { return make_error(ErrorKind::InvalidAr
 
 // ---- inputs from a file ----
 
+// Loads the CSV, checks its magnitudes against `unit`, and says how many
+// saturated rows (at `full_scale`, the import's rule) were left out.
+Result<calib::CsvData> load_checked_csv(const std::string& path, const calib::CsvImportOptions& c,
+                                        const std::string& unit, const char* full_scale) {
+  IMULAB_TRY_ASSIGN(auto data, calib::load_xyz_csv(path, c));
+  IMULAB_TRY(calib::check_magnitudes(data, path, unit));
+  if (data.saturated_rows > 0)
+    std::fprintf(stderr, "imulab calibrate: %s: %zu saturated row(s) (%s, first on line %zu) left out of the fit\n",
+                 path.c_str(), data.saturated_rows, full_scale, data.first_saturated_line);
+  return data;
+}
+
 Result<calib::CsvData> load_csv(const Options& o, bool magnetic) {
   calib::CsvImportOptions c;
   if (o.format != "csv") {
@@ -52,14 +64,7 @@ Result<calib::CsvData> load_csv(const Options& o, bool magnetic) {
       return usage("--format " + o.format + " sets the columns, unit, gain and rate: leave out --unit, --gain, "
                    "--columns, --time-column and --rate");
     c = calib::sisfall_options(o.format == "sisfall" ? calib::SisFallSensor::Adxl345 : calib::SisFallSensor::Mma8451q);
-    IMULAB_TRY_ASSIGN(auto data, calib::load_xyz_csv(o.from, c));
-    IMULAB_TRY(calib::check_magnitudes(data, o.from, "counts-per-g (" + o.format + ")"));
-    if (data.saturated_rows > 0)
-      std::fprintf(stderr,
-                   "imulab calibrate: %s: %zu saturated row(s) (an axis at the chip's full scale, first on line %zu) "
-                   "left out of the fit\n",
-                   o.from.c_str(), data.saturated_rows, data.first_saturated_line);
-    return data;
+    return load_checked_csv(o.from, c, "counts-per-g (" + o.format + ")", "an axis at the chip's full scale");
   }
   if (o.unit.empty())
     return usage("--from a CSV needs --unit (uT, gauss, counts-per-gauss, g, mps2, counts-per-g)");
@@ -75,14 +80,7 @@ Result<calib::CsvData> load_csv(const Options& o, bool magnetic) {
   }
   if (!o.time_column.empty()) c.time_column = o.time_column;
   c.sample_rate_hz = o.rate_hz;
-  IMULAB_TRY_ASSIGN(auto data, calib::load_xyz_csv(o.from, c));
-  IMULAB_TRY(calib::check_magnitudes(data, o.from, o.unit));
-  if (data.saturated_rows > 0)
-    std::fprintf(stderr,
-                 "imulab calibrate: %s: %zu saturated row(s) (an axis at the end of the count range, first on line %zu) "
-                 "left out of the fit\n",
-                 o.from.c_str(), data.saturated_rows, data.first_saturated_line);
-  return data;
+  return load_checked_csv(o.from, c, o.unit, "an axis at the end of the count range");
 }
 
 // A CSV names no chip: say so rather than guess one.
