@@ -73,18 +73,28 @@ double filter_time_constant_s(const record::ChipInfo& chip) {
   return 0.0;
 }
 
-Result<Series> load_series(const record::RecordingReader& reader, const std::string& file, record::SensorId sensor,
-                           double min_tau_override) {
+// What the analysis keeps of a sample: 40 bytes, not a SampleRecord's ~150.
+// The recording is scanned (RecordingReader::scan), not loaded whole, so the
+// memory is this plus the series, whatever else the file holds.
+struct Reading {
+  Nanos t{0};
+  std::array<double, 3> value{};
+  bool saturated = false;
+};
+using Readings = std::array<std::vector<Reading>, record::kAllSensors.size()>;  // by sensor_index
+
+Result<Series> load_series(const record::Header& header, const std::vector<Reading>& samples, const std::string& file,
+                           record::SensorId sensor, double min_tau_override) {
   const char* name = record::sensor_name(sensor);
-  const record::ChipInfo* chip = reader.header().chip(sensor);
-  const auto samples = reader.samples(sensor);
+  const record::ChipInfo* chip = header.chip(sensor);
   if (!chip || samples.empty())
     return make_error(ErrorKind::InvalidArgument, fmt::format("no {} samples in the recording", name)).with_device(file);
   Series s{sensor, {}, 0.0, 0.0};
   // τ0: the chip's configured output rate (the acquisition reads every
   // sample it makes); the time stamps only when the header has none.
   std::vector<double> dt;
-  for (size_t i = 1; i < samples.size(); ++i) dt.push_back(to_seconds(samples[i].sample.t - samples[i - 1].sample.t));
+  dt.reserve(samples.size());
+  for (size_t i = 1; i < samples.size(); ++i) dt.push_back(to_seconds(samples[i].t - samples[i - 1].t));
   double median_dt = 0.0;
   if (!dt.empty()) {
     std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
@@ -109,7 +119,7 @@ Result<Series> load_series(const record::RecordingReader& reader, const std::str
   // analysed as contiguous.
   size_t gaps = 0;
   for (size_t i = 1; i < samples.size(); ++i) {
-    const double t0 = to_seconds(samples[i - 1].sample.t), t1 = to_seconds(samples[i].sample.t);
+    const double t0 = to_seconds(samples[i - 1].t), t1 = to_seconds(samples[i].t);
     const double step = t1 - t0;
     if (step < 0.0)
       return make_error(ErrorKind::InvalidArgument,
@@ -143,14 +153,14 @@ Result<Series> load_series(const record::RecordingReader& reader, const std::str
   std::vector<Nanos> kept_t;
   size_t run = 0;
   for (size_t i = 0; i < samples.size(); ++i) {
-    const auto& smp = samples[i].sample;
+    const Reading& smp = samples[i];
     for (int a = 0; a < 3; ++a)
       if (!std::isfinite(smp.value[a]))
         return make_error(ErrorKind::InvalidArgument,
                           fmt::format("{} sample {} (t = {:.3f} s) axis {} overflowed: no Allan deviation across it", name,
                                       i, to_seconds(smp.t), "xyz"[a]))
             .with_device(file);
-    if (smp.saturated()) {
+    if (smp.saturated) {
       ++s.saturated;
       if (++run >= kMaxGapPeriods)
         return make_error(ErrorKind::InvalidArgument,
@@ -303,9 +313,17 @@ int run_allan(const AllanOptions& o) {
     std::fprintf(stderr, "imulab allan: --sensor %s: not gyroscope, accelerometer or magnetometer\n", o.sensor.c_str());
     return kExitUsage;
   }
-  auto reader = record::RecordingReader::open(o.file);
+  // The sensor analysed, and for --yaml (Kalibr wants both) the other of accelerometer and gyroscope.
+  std::array<bool, record::kAllSensors.size()> keep{};
+  keep[record::sensor_index(*sensor)] = true;
+  if (!o.yaml.empty()) keep[record::sensor_index(record::SensorId::Accel)] = keep[record::sensor_index(record::SensorId::Gyro)] = true;
+  Readings readings;
+  auto reader = record::RecordingReader::scan(o.file, [&](const record::SampleRecord& r) {
+    const size_t i = record::sensor_index(r.sensor);
+    if (keep[i]) readings[i].push_back({r.sample.t, {r.sample.value[0], r.sample.value[1], r.sample.value[2]}, r.sample.saturated()});
+  });
   if (!reader) return report_failure("allan", reader.error());
-  auto series = load_series(*reader, o.file, *sensor, o.min_tau_s);
+  auto series = load_series(reader->header(), readings[record::sensor_index(*sensor)], o.file, *sensor, o.min_tau_s);
   if (!series) return report_failure("allan", series.error());
   auto result = analyse(*series, o.points_per_decade);
   if (!result) return report_failure("allan", std::move(result.error()).with_device(o.file));
@@ -322,8 +340,8 @@ int run_allan(const AllanOptions& o) {
       std::optional<std::array<AxisResult, 3>> other;
       if (s == *sensor) {
         other = *result;
-      } else if (!reader->samples(s).empty()) {
-        auto os = load_series(*reader, o.file, s, -1.0);
+      } else if (!readings[record::sensor_index(s)].empty()) {
+        auto os = load_series(reader->header(), readings[record::sensor_index(s)], o.file, s, -1.0);
         if (!os) return report_failure("allan", os.error());
         auto r = analyse(*os, o.points_per_decade);
         if (!r) return report_failure("allan", std::move(r.error()).with_device(o.file));

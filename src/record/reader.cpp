@@ -1,6 +1,7 @@
 #include "record/reader.hpp"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -102,7 +103,48 @@ Result<RecordingReader> RecordingReader::open(const std::string& path) {
   return parse(bytes, path);
 }
 
+Result<RecordingReader> RecordingReader::scan(const std::string& path, const SampleSink& on_sample) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return file_error(ErrorKind::Io, path, "cannot open", errno);
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const int err = errno;
+    ::close(fd);
+    return file_error(ErrorKind::Io, path, "cannot stat", err);
+  }
+  const size_t size = static_cast<size_t>(std::max<off_t>(st.st_size, 0));
+  if (size == 0) {
+    ::close(fd);
+    return parse({}, path, &on_sample, {});
+  }
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  const int map_errno = errno;
+  ::close(fd);  // the mapping keeps the file
+  if (map == MAP_FAILED) return file_error(ErrorKind::Io, path, "cannot map", map_errno);
+  ::madvise(map, size, MADV_SEQUENTIAL);
+  // Pages behind the scan are given back (a read-only private mapping
+  // reloads them from the file if ever touched again), in steps of 4 MiB.
+  const auto base = static_cast<uint8_t*>(map);
+  const size_t page = static_cast<size_t>(::sysconf(_SC_PAGESIZE));
+  size_t released = 0;
+  const auto release = [&](uint64_t done) {
+    const size_t upto = static_cast<size_t>(done) / page * page;
+    if (upto < released + (size_t{4} << 20)) return;
+    ::madvise(base + released, upto - released, MADV_DONTNEED);
+    released = upto;
+  };
+  auto out = parse(std::span<const uint8_t>(base, size), path, &on_sample, release);
+  ::munmap(map, size);
+  return out;
+}
+
 Result<RecordingReader> RecordingReader::parse(std::span<const uint8_t> file, const std::string& name) {
+  return parse(file, name, nullptr, {});
+}
+
+Result<RecordingReader> RecordingReader::parse(std::span<const uint8_t> file, const std::string& name,
+                                               const SampleSink* on_sample,
+                                               const std::function<void(uint64_t)>& release) {
   const uint64_t size = file.size();
   // --- preamble
   const size_t magic_seen = std::min<size_t>(file.size(), codec::kMagic.size());
@@ -155,6 +197,10 @@ Result<RecordingReader> RecordingReader::parse(std::span<const uint8_t> file, co
   rep.file_size = size;
   uint64_t last_seq = 0;
   std::array<uint64_t, kAllSensors.size()> next_sequence{};  // numbers each sensor's samples as read
+  uint64_t samples_total = 0;
+  // With a sink, one block's samples at a time; else all of them.
+  std::vector<SampleRecord> block_samples;
+  std::vector<SampleRecord>& decoded = on_sample ? block_samples : rec.samples_;
   uint64_t pos = header_at + hb.block.size;
   auto issue = [&](uint64_t offset, uint64_t length, std::string msg) {
     rep.issues.push_back(RecoveryIssue{offset, length, std::move(msg)});
@@ -189,6 +235,7 @@ Result<RecordingReader> RecordingReader::parse(std::span<const uint8_t> file, co
     const codec::BlockView& b = r.block;
     const uint64_t here = pos;
     pos += b.size;
+    if (release) release(here);
     if (rec.end_) {
       issue(here, size - here,
             "a block at " + at(here) + " follows the end block; " + std::to_string(size - here) + " bytes ignored");
@@ -217,16 +264,20 @@ Result<RecordingReader> RecordingReader::parse(std::span<const uint8_t> file, co
                 " missing before " + at(here));
     last_seq = b.seq;
     if (is_data) {
-      const size_t before = rec.samples_.size();
-      if (auto st = codec::decode_samples(b.payload, rec.samples_); !st.ok()) {
+      if (on_sample) block_samples.clear();
+      const size_t before = decoded.size();
+      if (auto st = codec::decode_samples(b.payload, decoded); !st.ok()) {
         issue(here, b.size,
               "block " + std::to_string(b.seq) + " at " + at(here) + " has a valid checksum but a malformed payload: " +
                   st.error().message + "; skipped");
         continue;
       }
-      for (size_t i = before; i < rec.samples_.size(); ++i)
-        rec.samples_[i].sequence = next_sequence[sensor_index(rec.samples_[i].sensor)]++;
-      rec.blocks_.push_back(BlockInfo{b.seq, here, b.size, b.type, static_cast<uint32_t>(rec.samples_.size() - before)});
+      for (size_t i = before; i < decoded.size(); ++i) {
+        decoded[i].sequence = next_sequence[sensor_index(decoded[i].sensor)]++;
+        if (on_sample) (*on_sample)(decoded[i]);
+      }
+      samples_total += decoded.size() - before;
+      rec.blocks_.push_back(BlockInfo{b.seq, here, b.size, b.type, static_cast<uint32_t>(decoded.size() - before)});
       ++rep.data_blocks;
     } else {
       auto e = codec::decode_end(b.payload);
@@ -236,11 +287,11 @@ Result<RecordingReader> RecordingReader::parse(std::span<const uint8_t> file, co
       }
       rec.end_ = *e;
       rep.has_end = true;
-      if (e->data_blocks != rep.data_blocks || e->samples_total != rec.samples_.size())
+      if (e->data_blocks != rep.data_blocks || e->samples_total != samples_total)
         issue(here, 0,
               "the end block at " + at(here) + " counts " + std::to_string(e->data_blocks) + " blocks and " +
                   std::to_string(e->samples_total) + " samples; the file holds " + std::to_string(rep.data_blocks) +
-                  " and " + std::to_string(rec.samples_.size()));
+                  " and " + std::to_string(samples_total));
     }
   }
   if (!rep.has_end)

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -51,6 +52,14 @@ class RecordingReader {
   static Result<RecordingReader> open(const std::string& path);
   // The same from bytes in memory; `name` stands for the file in messages.
   static Result<RecordingReader> parse(std::span<const uint8_t> bytes, const std::string& name);
+  // The same, handing every sample to `on_sample` in file order instead of
+  // keeping it (samples() stays empty; blocks(), end() and recovery() are
+  // as open() gives them). The file is mapped and each stretch read is
+  // released as the scan passes it, so the memory a scan takes is about one
+  // block's, whatever the file's size: for analyses of long recordings
+  // (imulab allan) that keep only what they need of each sample.
+  using SampleSink = std::function<void(const SampleRecord&)>;
+  static Result<RecordingReader> scan(const std::string& path, const SampleSink& on_sample);
 
   const Header& header() const { return header_; }
   uint16_t version_major() const { return major_; }
@@ -65,6 +74,10 @@ class RecordingReader {
 
  private:
   RecordingReader() = default;
+  // parse() and scan(): with `on_sample` the samples go there, not into
+  // samples_; `release(offset)` is told that bytes before `offset` are done.
+  static Result<RecordingReader> parse(std::span<const uint8_t> file, const std::string& name,
+                                       const SampleSink* on_sample, const std::function<void(uint64_t)>& release);
   Header header_;
   uint16_t major_ = 0, minor_ = 0;
   std::vector<SampleRecord> samples_;

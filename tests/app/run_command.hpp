@@ -12,6 +12,7 @@ struct CommandResult {
   int exit_code = -1;  // 128 + signal when killed
   std::string out;
   std::string err;
+  long max_rss_kb = 0;  // the child's peak resident set (wait4's ru_maxrss)
 };
 
 // What the child reads on stdin: nothing (/dev/null, the default), or

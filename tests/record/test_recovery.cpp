@@ -5,6 +5,9 @@
 // block boundary, and the samples appended before it are the block's.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include "record/codec.hpp"
 #include "record/reader.hpp"
 #include "record/writer.hpp"
@@ -302,4 +305,56 @@ TEST(Recovery, TruncatedFileOnDiskReadsAsCut) {
             std::string::npos)
       << text;
   EXPECT_NE(text.find("no end block"), std::string::npos) << text;
+}
+
+// RecordingReader::scan streams what open() keeps: the same samples in the
+// same order (sequence numbers included), the same blocks and the same
+// recovery report, intact, cut or damaged; and over a file of more than the
+// 4 MiB it releases at a time.
+TEST(Recovery, ScanHandsOverExactlyWhatOpenKeeps) {
+  TempDir dir;
+  const Written w = small_recording(dir);
+  auto cut = w.bytes;
+  cut.resize(block_start(w, 4) + 7);
+  auto flipped = w.bytes;
+  flipped[block_start(w, 2) + codec::kBlockHeaderSize + 3] ^= 0x40;
+  // Big: ~9 MB of synthetic samples in blocks of 500.
+  const std::string big = dir.file("big.imrec");
+  {
+    auto wr = RecordingWriter::create(big, full_header());
+    ASSERT_TRUE(wr.ok()) << wr.error().to_string();
+    const auto samples = synthetic_samples(150'000, 3);
+    for (size_t i = 0; i < samples.size(); ++i) {
+      ASSERT_TRUE((*wr)->append(samples[i]).ok());
+      if (i % 500 == 499) ASSERT_TRUE((*wr)->flush().ok());
+    }
+    ASSERT_TRUE((*wr)->close().ok());
+  }
+  ASSERT_GT(std::filesystem::file_size(big), 8u << 20);
+  const std::vector<std::pair<std::string, std::vector<uint8_t>>> variants = {
+      {"intact", w.bytes}, {"cut", cut}, {"flipped", flipped}, {"empty", {}}};
+  std::vector<std::string> paths;
+  for (const auto& [name, bytes] : variants) {
+    paths.push_back(dir.file(name + ".imrec"));
+    std::ofstream(paths.back(), std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                                         static_cast<std::streamsize>(bytes.size()));
+  }
+  paths.push_back(big);
+  for (const auto& path : paths) {
+    auto whole = RecordingReader::open(path);
+    std::vector<SampleRecord> streamed;
+    auto scanned = RecordingReader::scan(path, [&](const SampleRecord& s) { streamed.push_back(s); });
+    ASSERT_EQ(whole.ok(), scanned.ok()) << path;
+    if (!whole.ok()) {
+      EXPECT_EQ(whole.error().to_string(), scanned.error().to_string());
+      continue;
+    }
+    expect_same_samples(streamed, whole->samples(), path);
+    for (size_t i = 0; i < streamed.size(); ++i) ASSERT_EQ(streamed[i].sequence, whole->samples()[i].sequence) << i;
+    EXPECT_TRUE(scanned->samples().empty());
+    EXPECT_EQ(scanned->blocks().size(), whole->blocks().size()) << path;
+    EXPECT_EQ(scanned->recovery().to_string(), whole->recovery().to_string()) << path;
+    EXPECT_EQ(scanned->end().has_value(), whole->end().has_value()) << path;
+  }
+  EXPECT_FALSE(RecordingReader::scan(dir.file("absent.imrec"), [](const SampleRecord&) {}).ok());
 }

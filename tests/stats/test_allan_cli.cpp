@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -109,6 +110,27 @@ TEST(AllanCli, YamlAndTextOutput) {
   for (const char* key : {"gyroscope_noise_density:", "gyroscope_random_walk:", "accelerometer_noise_density:",
                           "accelerometer_random_walk:", "update_rate: 125"})
     EXPECT_NE(text.str().find(key), std::string::npos) << key << "\n" << text.str();
+}
+
+TEST(AllanCli, MemoryIsBoundedByTheSamplesAnalysedNotByTheFile) {
+  // The stated bound (README "Resource bounds"): peak resident memory at most
+  // 16 MiB + 100 bytes per sample of the sensors analysed. Ten minutes of the stick
+  // (9 MB of recording), gyroscope analysed and, for --yaml, the accelerometer too:
+  // 75 000 + 60 000 samples, a bound of 30 MB. Loading the whole recording
+  // (RecordingReader::open) took 61 MB here.
+  const std::string path = recording("static600.imu", "600");
+  const std::string yaml = path + ".kalibr.yaml";
+  auto r = run_command({imulab_binary(), "allan", path, "--json", "--yaml", yaml});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const double gyro_samples = j["samples"].get<double>();
+  EXPECT_NEAR(gyro_samples, 600.0 * 125.0, 10.0);
+  const double analysed = gyro_samples * (1.0 + 100.0 / 125.0);  // and the 100 Hz accelerometer's
+  const double bound_kb = 16.0 * 1024.0 + 100.0 * analysed / 1024.0;
+  EXPECT_GT(r.max_rss_kb, 0);
+  EXPECT_LE(static_cast<double>(r.max_rss_kb), bound_kb) << "peak " << r.max_rss_kb << " kB";
+  std::printf("allan, 600 s: peak %ld kB, bound %.0f kB, recording %ju bytes\n", r.max_rss_kb, bound_kb,
+              static_cast<uintmax_t>(std::filesystem::file_size(path)));
 }
 
 TEST(AllanCli, BadInputIsAClearError) {
