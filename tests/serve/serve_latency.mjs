@@ -48,14 +48,19 @@ try {
     const a = l[sensor].arrival_ms, d = l[sensor].draw_ms;
     // 3 s at the chip's rate, less on a loaded machine (the frames still come, late).
     check(a.length >= rate, `${sensor}: ${a.length} samples in 3 s at ${rate} Hz`);
-    const bad = a.filter((x) => !(x > 0 && x < 1000));
-    check(bad.length === 0, `${sensor}: ${bad.length} of ${a.length} latencies at arrival outside (0, 1000) ms: ${bad.slice(0, 5).join(", ")}`);
+    // Positive and bounded: sanity bounds, 10 s. A mis-mapped clock is off by far
+    // more (the offset itself is ~1.7e9 s), the mapping's accuracy is checked by the
+    // pings below, and a loaded machine holds a render back over a second (1.39 s
+    // seen in a CI run beside a build).
+    const kSaneMs = 10000;
+    const bad = a.filter((x) => !(x > 0 && x < kSaneMs));
+    check(bad.length === 0, `${sensor}: ${bad.length} of ${a.length} latencies at arrival outside (0, ${kSaneMs}) ms: ${bad.slice(0, 5).join(", ")}`);
     const drawn = d.map((x, i) => [x, a[i]]).filter(([x]) => x !== null);
     // Drawn at the page's display frame and the board's render after the message.
     const undrawn = d.slice(0, mark[sensor]).filter((x) => x === null).length;
     check(undrawn === 0, `${sensor}: ${undrawn} of the ${mark[sensor]} samples received before two more renders not drawn`);
-    const before = drawn.filter(([x, arrival]) => !(x >= arrival && x < 1000));
-    check(before.length === 0, `${sensor}: ${before.length} samples drawn before they arrived or over 1 s later: ${JSON.stringify(before.slice(0, 3))}`);
+    const before = drawn.filter(([x, arrival]) => !(x >= arrival && x < kSaneMs));
+    check(before.length === 0, `${sensor}: ${before.length} samples drawn before they arrived or over ${kSaneMs / 1000} s later: ${JSON.stringify(before.slice(0, 3))}`);
     const sorted = [...a].sort((x, y) => x - y);
     console.log(`${sensor}: ${a.length} samples, at arrival min ${sorted[0].toFixed(2)} median ${sorted[Math.floor(sorted.length / 2)].toFixed(2)} ` +
                 `max ${sorted[sorted.length - 1].toFixed(2)} ms; ${drawn.length} drawn`);
