@@ -76,7 +76,14 @@ std::vector<SampleRecord> RecordingReader::samples(SensorId sensor) const {
   return out;
 }
 
-Result<RecordingReader> RecordingReader::open(const std::string& path) {
+namespace {
+
+// The file opened for reading, and its size.
+struct OpenFile {
+  int fd = -1;
+  size_t size = 0;
+};
+Result<OpenFile> open_file(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return file_error(ErrorKind::Io, path, "cannot open", errno);
   struct stat st {};
@@ -85,7 +92,15 @@ Result<RecordingReader> RecordingReader::open(const std::string& path) {
     ::close(fd);
     return file_error(ErrorKind::Io, path, "cannot stat", err);
   }
-  std::vector<uint8_t> bytes(static_cast<size_t>(std::max<off_t>(st.st_size, 0)));
+  return OpenFile{fd, static_cast<size_t>(std::max<off_t>(st.st_size, 0))};
+}
+
+}  // namespace
+
+Result<RecordingReader> RecordingReader::open(const std::string& path) {
+  IMULAB_TRY_ASSIGN(const OpenFile file, open_file(path));
+  const int fd = file.fd;
+  std::vector<uint8_t> bytes(file.size);
   size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
@@ -104,15 +119,9 @@ Result<RecordingReader> RecordingReader::open(const std::string& path) {
 }
 
 Result<RecordingReader> RecordingReader::scan(const std::string& path, const SampleSink& on_sample) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return file_error(ErrorKind::Io, path, "cannot open", errno);
-  struct stat st {};
-  if (::fstat(fd, &st) != 0) {
-    const int err = errno;
-    ::close(fd);
-    return file_error(ErrorKind::Io, path, "cannot stat", err);
-  }
-  const size_t size = static_cast<size_t>(std::max<off_t>(st.st_size, 0));
+  IMULAB_TRY_ASSIGN(const OpenFile file, open_file(path));
+  const int fd = file.fd;
+  const size_t size = file.size;
   if (size == 0) {
     ::close(fd);
     return parse({}, path, &on_sample, {});
