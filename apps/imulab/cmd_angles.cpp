@@ -46,14 +46,8 @@ void print_line(const processing::Processor& p, long index, double t_s, bool jso
 // --bus iio: the kernel's drivers own the chips; each period a one-shot
 // sysfs read of each (src/iio), through the same processing.
 int run_angles_iio(const AnglesOptions& o, calib::CalibrationFile calibration) {
-  const iio::Paths paths{o.bus.iio_sysfs_root, o.bus.iio_dev_root};
-  auto stick = iio::open_stick(paths);
+  auto stick = open_iio_stick(o.bus, "angles", "one-shot sysfs reads");
   if (!stick) return report_failure("angles", stick.error());
-  for (const auto& n : stick->notes) std::fprintf(stderr, "imulab angles: %s\n", n.c_str());
-  std::string which;
-  for (const auto& s : stick->sensors) which += (which.empty() ? "" : ", ") + s.name() + " at " + s.dir();
-  std::fprintf(stderr, "imulab: bus: the kernel's IIO drivers under %s (%s; one-shot sysfs reads)\n",
-               paths.sysfs_root.c_str(), which.c_str());
   const double declination = resolve_declination(o.processing, nullptr, "angles");
   auto processor = make_processor(o.processing, o.period_s, declination, std::move(calibration));
   if (!processor) return report_failure("angles", processor.error());

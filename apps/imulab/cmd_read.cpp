@@ -87,14 +87,8 @@ void print_row(Nanos t, Nanos t0, const devices::StickReading& r) {
 // IIO sysfs files (one-shot) or the buffered scans (--iio-buffered), stamped
 // on CLOCK_MONOTONIC like the i2c drivers' samples.
 int run_read_iio(const ReadOptions& o) {
-  iio::Paths paths{o.bus.iio_sysfs_root, o.bus.iio_dev_root};
-  auto stick = iio::open_stick(paths);
+  auto stick = open_iio_stick(o.bus, "read", o.iio_buffered ? "buffered" : "one-shot sysfs reads");
   if (!stick) return report_failure("read", stick.error());
-  for (const auto& n : stick->notes) std::fprintf(stderr, "imulab read: %s\n", n.c_str());
-  std::string which;
-  for (const auto& s : stick->sensors) which += (which.empty() ? "" : ", ") + s.name() + " at " + s.dir();
-  std::fprintf(stderr, "imulab: bus: the kernel's IIO drivers under %s (%s; %s)\n", paths.sysfs_root.c_str(),
-               which.c_str(), o.iio_buffered ? "buffered" : "one-shot sysfs reads");
   MonotonicClock clock;
   // The kernel stamps scans on CLOCK_MONOTONIC once start_buffer asks for
   // it, the clock's own epoch 0: no offset.

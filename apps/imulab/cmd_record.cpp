@@ -339,13 +339,7 @@ Result<std::unique_ptr<LoopInput>> open_input(const BusOptions& bus, const Drive
                         "--thesis-loop polls the chips over I2C every 0.1 s; with --bus iio the kernel's drivers "
                         "deliver each chip at its sampling_frequency");
     in->iio_paths = {bus.iio_sysfs_root, bus.iio_dev_root};
-    IMULAB_TRY_ASSIGN(iio::IioStick found, iio::open_stick(in->iio_paths));
-    for (const auto& n : found.notes) std::fprintf(stderr, "imulab %s: %s\n", command, n.c_str());
-    std::string which;
-    for (const auto& s : found.sensors) which += (which.empty() ? "" : ", ") + s.name() + " at " + s.dir();
-    std::fprintf(stderr, "imulab: bus: the kernel's IIO drivers under %s (%s; %s)\n", in->iio_paths.sysfs_root.c_str(),
-                 which.c_str(), loop.iio_buffered ? "buffered" : "one-shot sysfs reads");
-    in->iio = std::move(found);
+    IMULAB_TRY_ASSIGN(in->iio, open_iio_stick(bus, command, loop.iio_buffered ? "buffered" : "one-shot sysfs reads"));
     return in;
   }
   if (loop.iio_buffered || !loop.iio_trigger.empty())

@@ -458,6 +458,17 @@ void ProcessedLines::feed(const devices::SensorSample& sample) {
     std::fputs(processing::format_line(format_, processor_.estimate(), processor_.options().method).c_str(), out_);
 }
 
+Result<iio::IioStick> open_iio_stick(const BusOptions& options, const char* command, const char* mode) {
+  const iio::Paths paths{options.iio_sysfs_root, options.iio_dev_root};
+  IMULAB_TRY_ASSIGN(iio::IioStick stick, iio::open_stick(paths));
+  for (const auto& n : stick.notes) std::fprintf(stderr, "imulab %s: %s\n", command, n.c_str());
+  std::string which;
+  for (const auto& s : stick.sensors) which += (which.empty() ? "" : ", ") + s.name() + " at " + s.dir();
+  std::fprintf(stderr, "imulab: bus: the kernel's IIO drivers under %s (%s; %s)\n", paths.sysfs_root.c_str(),
+               which.c_str(), mode);
+  return stick;
+}
+
 int report_failure(const char* command, const Error& error) {
   std::fprintf(stderr, "imulab %s: %s\n", command, error.to_string().c_str());
   const bool usage = error.kind == ErrorKind::InvalidArgument || error.kind == ErrorKind::Parse;

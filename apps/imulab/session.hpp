@@ -16,6 +16,7 @@
 #include "core/result.hpp"
 #include "core/time.hpp"
 #include "devices/stick/sensor_stick.hpp"
+#include "iio/iio.hpp"
 #include "processing/output.hpp"
 #include "processing/processor.hpp"
 #include "record/recording.hpp"
@@ -43,6 +44,11 @@ struct BusOptions {
   // --bus auto: the adapters tried, in order ("" = /dev/i2c-0 .. /dev/i2c-31).
   std::vector<std::string> auto_adapters;
 };
+
+// --bus iio: the IIO devices the kernel's drivers bound (iio::open_stick at
+// the options' roots); says on stderr which, and how they are read (`mode`),
+// and passes on the opening's notes.
+Result<iio::IioStick> open_iio_stick(const BusOptions& options, const char* command, const char* mode);
 
 // How the drivers configure the chips (defaults: the thesis's, SPEC §1).
 struct DriverOptions {
