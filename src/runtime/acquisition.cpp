@@ -105,9 +105,10 @@ void Acquisition::note_error(SensorId s, const Error& e) {
   SensorCounters& k = c(s);
   ++k.errors;
   k.last_error = ErrorNote{e.kind, e.errno_value, e.reg};
-  state_[devices::sensor_index(s)].retry_pending = true;
+  State& st = state_[devices::sensor_index(s)];
+  st.retry_pending = true;
   // Try again next cycle, behind the others (as after an empty poll).
-  state_[devices::sensor_index(s)].next_due = clock_.now() + config_.base_period;
+  st.next_due = clock_.now() + config_.base_period;
 }
 
 void Acquisition::empty_poll(SensorId s) {
@@ -129,11 +130,11 @@ void Acquisition::empty_poll(SensorId s) {
     st.last_stall_check = poll_start_;
     recheck(s);
   }
-  state_[devices::sensor_index(s)].last_empty_poll = poll_start_;
+  st.last_empty_poll = poll_start_;
   // Poll again next cycle, behind the sensors that fell due before: a chip
   // that is not ready yet must not keep the head of the queue (and the
   // cycle's budget) from the others.
-  state_[devices::sensor_index(s)].next_due = clock_.now() + config_.base_period;
+  st.next_due = clock_.now() + config_.base_period;
 }
 
 void Acquisition::push(SensorId s, const VectorSample& v, std::optional<double> temperature_c) {
@@ -144,12 +145,13 @@ void Acquisition::push(SensorId s, const VectorSample& v, std::optional<double> 
   r.temperature_c = temperature_c;
   SensorCounters& k = c(s);
   k.reconfigurations = v.counters.reconfigurations;
-  if (v.saturated()) ++k.saturated;
+  const bool clipped = v.saturated();
+  if (clipped) ++k.saturated;
   State& st = state_[devices::sensor_index(s)];
   st.has_sample = true;
   st.stalled = false;
   st.last_sample = clock_.now();
-  if ((v.flags & (kSaturatedX | kSaturatedY | kSaturatedZ | kOverflow)) != 0) {
+  if (clipped || (v.flags & kOverflow) != 0) {
     st.repeats = 0;
   } else if (v.raw == st.last_raw) {
     if (++st.repeats == kStuckRepeats) ++k.stuck;
