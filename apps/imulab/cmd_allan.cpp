@@ -15,6 +15,7 @@
 #include "commands.hpp"
 #include "devices/itg3200/registers.hpp"
 #include "record/reader.hpp"
+#include "record/time_order.hpp"
 #include "stats/allan.hpp"
 #include "stats/noise_fit.hpp"
 
@@ -112,26 +113,20 @@ Result<Series> load_series(const record::Header& header, const std::vector<Readi
     s.notes.push_back(fmt::format("{}: time stamps are {:.6g} s apart, the header's rate says {:.6g} s: using the rate",
                                   name, median_dt, s.tau0_s));
   // The overlapping estimator assumes one sample every τ0 (SP 1065 §5.2.4):
-  // time going back or standing still is a broken file, and a gap of more
+  // time going back or standing still is a broken file (record::TimeOrderCheck,
+  // shared with calibrate --from), and a gap of more
   // than kMaxGapPeriods output periods would splice two stretches of noise
   // together at the wrong averaging times: both refused, naming the sample.
   // A shorter gap (at most a few lost reads) is counted and the samples are
   // analysed as contiguous.
   size_t gaps = 0;
-  for (size_t i = 1; i < samples.size(); ++i) {
-    const double t0 = to_seconds(samples[i - 1].t), t1 = to_seconds(samples[i].t);
-    const double step = t1 - t0;
-    if (step < 0.0)
-      return make_error(ErrorKind::InvalidArgument,
-                        fmt::format("{} sample {} (t = {:.6f} s) is before sample {} (t = {:.6f} s): time stamps out "
-                                    "of order",
-                                    name, i, t1, i - 1, t0))
-          .with_device(file);
-    if (step == 0.0)
-      return make_error(ErrorKind::InvalidArgument,
-                        fmt::format("{} sample {} has the same time as sample {} (t = {:.6f} s): a duplicated sample",
-                                    name, i, i - 1, t1))
-          .with_device(file);
+  record::TimeOrderCheck order(sensor);
+  for (size_t i = 0; i < samples.size(); ++i) {
+    Status in_order = order.next(samples[i].t);
+    if (!in_order) return std::move(in_order.error()).with_device(file);
+    if (i == 0) continue;
+    const double t1 = to_seconds(samples[i].t);
+    const double step = t1 - to_seconds(samples[i - 1].t);
     if (step > kMaxGapPeriods * s.tau0_s)
       return make_error(ErrorKind::InvalidArgument,
                         fmt::format("{} sample {} (t = {:.6f} s) follows a gap of {:.4g} s ({:.0f} output periods; "

@@ -4,12 +4,11 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
-#include <optional>
-#include <fmt/format.h>
 
 #include "core/units.hpp"
 #include "record/codec.hpp"
 #include "record/reader.hpp"
+#include "record/time_order.hpp"
 #include "sim/physics.hpp"
 #include "sim/stick.hpp"
 #include "sim/wmm/wmm.hpp"
@@ -58,22 +57,12 @@ Result<RecordingInputs> load_recording_inputs(const std::string& path) {
   // detection and the fits' time windows take them in file order, so time
   // going back or standing still (a broken or edited file) is refused with
   // the sample named (its index among that sensor's samples).
-  std::array<std::optional<double>, 3> last_t_s;
-  std::array<size_t, 3> index{};
+  std::array<record::TimeOrderCheck, 3> order{record::TimeOrderCheck(record::SensorId::Accel),
+                                               record::TimeOrderCheck(record::SensorId::Mag),
+                                               record::TimeOrderCheck(record::SensorId::Gyro)};
   for (const auto& r : reader.samples()) {
-    const size_t k = record::sensor_index(r.sensor);
-    const double t_s = to_seconds(r.sample.t);
-    if (last_t_s[k] && t_s <= *last_t_s[k]) {
-      Error e = make_error(ErrorKind::InvalidArgument,
-                           fmt::format("{} sample {} (t = {:.6f} s) {} sample {} (t = {:.6f} s): time stamps {}",
-                                       record::sensor_name(r.sensor), index[k], t_s,
-                                       t_s < *last_t_s[k] ? "is before" : "has the same time as", index[k] - 1,
-                                       *last_t_s[k], t_s < *last_t_s[k] ? "out of order" : "duplicated"));
-      e.device = path;
-      return e;
-    }
-    last_t_s[k] = t_s;
-    ++index[k];
+    Status in_order = order[record::sensor_index(r.sensor)].next(r.sample.t);
+    if (!in_order) return std::move(in_order.error()).with_device(path);
   }
   std::vector<TimedVector> field, gravity;
   for (const auto& r : reader.samples()) {
