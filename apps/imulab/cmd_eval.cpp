@@ -56,19 +56,19 @@ fusion::ParamMap params_for(const fusion::FilterParams& base, const std::string&
 }
 
 eval::Estimator estimator_for(const std::string& filter, const fusion::ParamMap& params) {
-  return [filter, params](const eval::BroadTrial& trial) -> Result<std::vector<Quat>> {
+  return [filter, params](const eval::BroadTrial& trial) -> Result<eval::Rmse> {
     const double ts = 1.0 / trial.sampling_rate_hz;
-    const auto samples = eval::imu_samples(trial);
     if (filter == kOfflineVqf) {
+      // The one filter that holds the trial's samples and estimates (80 + 2 × 64 bytes a sample).
       IMULAB_TRY_ASSIGN(const fusion::VqfParams p, fusion::vqf_params(params));
-      IMULAB_TRY_ASSIGN(const auto estimates, fusion::vqf_offline(samples, ts, p));
-      std::vector<Quat> out;
-      out.reserve(estimates.size());
-      for (const auto& e : estimates) out.push_back(e.earth_from_sensor);
-      return out;
+      IMULAB_TRY_ASSIGN(const auto estimates, fusion::vqf_offline(eval::imu_samples(trial), ts, p));
+      eval::RmseAccumulator acc;
+      for (size_t i = 0; i < estimates.size(); ++i)
+        IMULAB_TRY(acc.add(i, estimates[i].earth_from_sensor, trial.opt_quat[i], trial.movement[i]));
+      return acc.result();
     }
     IMULAB_TRY_ASSIGN(auto f, fusion::make_filter(filter, ts, params));
-    return eval::run_causal(*f, samples);
+    return eval::score_causal(*f, trial);
   };
 }
 
@@ -83,14 +83,19 @@ Status check_filter(const std::string& filter, const fusion::ParamMap& params) {
   return {};
 }
 
-Result<FilterRun> run_filter(const std::string& filter, const fusion::ParamMap& params,
-                             const std::vector<eval::BroadTrial>& trials, const eval::BroadGroups& groups,
-                             unsigned threads) {
-  FilterRun r{filter, params, {}, {}, {}};
-  IMULAB_TRY_ASSIGN(r.trials, eval::evaluate(trials, estimator_for(filter, params), threads));
-  r.groups = eval::group_means(r.trials, groups);
-  r.mean = eval::mean_rmse(r.trials);
-  return r;
+// The filter runs (one per filter, or one per sweep point) over every trial
+// file, one trial in memory at a time (eval::evaluate_files).
+Result<std::vector<FilterRun>> run_filters(std::vector<FilterRun> runs, const std::vector<std::string>& files,
+                                           const eval::BroadGroups& groups, unsigned threads) {
+  std::vector<eval::Estimator> estimators;
+  for (const auto& r : runs) estimators.push_back(estimator_for(r.filter, r.params));
+  IMULAB_TRY_ASSIGN(auto scores, eval::evaluate_files(files, estimators, threads));
+  for (size_t i = 0; i < runs.size(); ++i) {
+    runs[i].trials = std::move(scores[i]);
+    runs[i].groups = eval::group_means(runs[i].trials, groups);
+    runs[i].mean = eval::mean_rmse(runs[i].trials);
+  }
+  return runs;
 }
 
 std::string params_text(const fusion::ParamMap& p) {
@@ -102,7 +107,7 @@ std::string params_text(const fusion::ParamMap& p) {
 
 nlohmann::json rmse_json(const eval::Rmse& r) {
   return {{"total_deg", r.total_deg}, {"heading_deg", r.heading_deg}, {"inclination_deg", r.inclination_deg},
-          {"samples", r.samples}};
+          {"samples", r.samples}, {"reference_lost", r.reference_lost}};
 }
 
 nlohmann::json run_json(const FilterRun& r) {
@@ -124,10 +129,10 @@ nlohmann::json run_json(const FilterRun& r) {
 
 void print_run(const FilterRun& r) {
   std::printf("filter %s (%s)\n", r.filter.c_str(), params_text(r.params).c_str());
-  std::printf("  %-48s %8s %8s %8s %8s\n", "TRIAL", "TOTAL°", "HEAD°", "INCL°", "SAMPLES");
+  std::printf("  %-48s %8s %8s %8s %8s %8s\n", "TRIAL", "TOTAL°", "HEAD°", "INCL°", "SAMPLES", "NO-REF");
   for (const auto& t : r.trials)
-    std::printf("  %-48s %8.3f %8.3f %8.3f %8zu\n", t.trial.c_str(), t.rmse.total_deg, t.rmse.heading_deg,
-                t.rmse.inclination_deg, t.rmse.samples);
+    std::printf("  %-48s %8.3f %8.3f %8.3f %8zu %8zu\n", t.trial.c_str(), t.rmse.total_deg, t.rmse.heading_deg,
+                t.rmse.inclination_deg, t.rmse.samples, t.rmse.reference_lost);
   std::printf("  %-48s %8s %8s %8s %8s\n", "GROUP (mean of trial RMSEs)", "TOTAL°", "HEAD°", "INCL°", "TRIALS");
   for (const auto& g : r.groups)
     std::printf("  %-48s %8.3f %8.3f %8.3f %8zu\n", g.name.c_str(), g.mean.total_deg, g.mean.heading_deg,
@@ -135,8 +140,9 @@ void print_run(const FilterRun& r) {
   std::printf("\n");
 }
 
-// trials.json beside the trials, else one group of everything.
-Result<eval::BroadGroups> groups_for(const std::string& dir, const std::vector<eval::BroadTrial>& trials) {
+// trials.json beside the trials, else one group of everything. Trial
+// names are the files' stems (eval::load_broad_trial).
+Result<eval::BroadGroups> groups_for(const std::string& dir, const std::vector<std::string>& files) {
   const std::string path = (std::filesystem::path(dir) / "trials.json").string();
   eval::BroadGroups groups;
   if (std::filesystem::exists(path)) {
@@ -145,11 +151,12 @@ Result<eval::BroadGroups> groups_for(const std::string& dir, const std::vector<e
     std::fprintf(stderr, "imulab eval: no %s: one group, all_trials\n", path.c_str());
     groups.names = {"all_trials"};
   }
-  for (const auto& t : trials) {
-    if (groups.groups_of_trial.count(t.name)) continue;
+  for (const auto& file : files) {
+    const std::string name = std::filesystem::path(file).stem().string();
+    if (groups.groups_of_trial.count(name)) continue;
     if (!groups.groups_of_trial.empty())
-      std::fprintf(stderr, "imulab eval: %s is not in trials.json: counted in all_trials only\n", t.name.c_str());
-    groups.groups_of_trial[t.name] = {"all_trials"};
+      std::fprintf(stderr, "imulab eval: %s is not in trials.json: counted in all_trials only\n", name.c_str());
+    groups.groups_of_trial[name] = {"all_trials"};
   }
   return groups;
 }
@@ -171,20 +178,18 @@ Result<std::vector<eval::SweepAxis>> sweep_axes(const EvalOptions& o) {
 }
 
 int run_sweep(const EvalOptions& o, const std::vector<eval::SweepAxis>& axes, const fusion::FilterParams& base,
-              const std::vector<eval::BroadTrial>& trials, const eval::BroadGroups& groups) {
+              const std::vector<std::string>& files, const eval::BroadGroups& groups) {
   const std::string filter = axes.front().filter;
   const auto grid = eval::sweep_grid(axes);
-  std::vector<FilterRun> runs;
+  std::vector<FilterRun> points;
   for (const auto& point : grid) {
     const fusion::ParamMap params = params_for(base, filter, point);
     if (auto st = check_filter(filter, params); !st) return report_failure("eval", st.error());
-    auto r = run_filter(filter, params, trials, groups, o.threads);
-    if (!r) return report_failure("eval", r.error());
-    if (!o.json)
-      std::fprintf(stderr, "imulab eval: %s %s: mean total %.3f°\n", filter.c_str(), params_text(params).c_str(),
-                   r->mean.total_deg);
-    runs.push_back(std::move(*r));
+    points.push_back({filter, params, {}, {}, {}});
   }
+  auto evaluated = run_filters(std::move(points), files, groups, o.threads);
+  if (!evaluated) return report_failure("eval", evaluated.error());
+  const std::vector<FilterRun>& runs = *evaluated;
   // One parameter set for all trials, ranked by the mean total RMSE over all of them.
   const auto best = std::min_element(runs.begin(), runs.end(), [](const FilterRun& a, const FilterRun& b) {
     return a.mean.total_deg < b.mean.total_deg;
@@ -205,7 +210,7 @@ int run_sweep(const EvalOptions& o, const std::vector<eval::SweepAxis>& axes, co
   std::stable_sort(order.begin(), order.end(),
                    [](const FilterRun* a, const FilterRun* b) { return a->mean.total_deg < b->mean.total_deg; });
   std::printf("sweep %s over %zu trials, %zu parameter sets, best first (mean of trial RMSEs)\n", filter.c_str(),
-              trials.size(), runs.size());
+              files.size(), runs.size());
   std::printf("  %8s %8s %8s  %s\n", "TOTAL°", "HEAD°", "INCL°", "PARAMETERS");
   for (const FilterRun* r : order)
     std::printf("  %8.3f %8.3f %8.3f  %s\n", r->mean.total_deg, r->mean.heading_deg, r->mean.inclination_deg,
@@ -239,26 +244,21 @@ int run_eval(const EvalOptions& o) {
 
   auto files = eval::list_broad_trials(o.dir);
   if (!files) return report_failure("eval", files.error());
-  std::vector<eval::BroadTrial> trials;
-  for (const auto& f : *files) {
-    auto t = eval::load_broad_trial(f);
-    if (!t) return report_failure("eval", t.error());
-    trials.push_back(std::move(*t));
-  }
-  auto groups = groups_for(o.dir, trials);
+  auto groups = groups_for(o.dir, *files);
   if (!groups) return report_failure("eval", groups.error());
-  if (!axes.empty()) return run_sweep(o, axes, base, trials, *groups);
+  if (!axes.empty()) return run_sweep(o, axes, base, *files, *groups);
 
-  nlohmann::json out = {{"dataset", o.dir}, {"filters", nlohmann::json::array()}};
-  for (const auto& f : filters) {
-    auto r = run_filter(f, params_for(base, f), trials, *groups, o.threads);
-    if (!r) return report_failure("eval", r.error());
-    if (o.json)
-      out["filters"].push_back(run_json(*r));
-    else
-      print_run(*r);
+  std::vector<FilterRun> runs;
+  for (const auto& f : filters) runs.push_back({f, params_for(base, f), {}, {}, {}});
+  auto evaluated = run_filters(std::move(runs), *files, *groups, o.threads);
+  if (!evaluated) return report_failure("eval", evaluated.error());
+  if (!o.json) {
+    for (const auto& r : *evaluated) print_run(r);
+    return kExitOk;
   }
-  if (o.json) std::cout << out.dump() << "\n";
+  nlohmann::json out = {{"dataset", o.dir}, {"filters", nlohmann::json::array()}};
+  for (const auto& r : *evaluated) out["filters"].push_back(run_json(r));
+  std::cout << out.dump() << "\n";
   return kExitOk;
 }
 
@@ -283,15 +283,20 @@ void add_eval_command(CLI::App& app, int& exit_code) {
       "--sweep FILTER.PARAM=START:STEP:STOP (or =V1,V2,...), repeatable for a grid: every set over ALL\n"
       "trials, ranked by the mean total RMSE, the best reported with its tables: never a per-trial tuning.\n"
       "--json: {filters: [{filter, params, trials: [{trial, total_deg, heading_deg, inclination_deg,\n"
-      "samples}], groups: [{group, trials, total_deg, ...}], mean}]}; with --sweep: {filter, points:\n"
-      "[{params, total_deg, heading_deg, inclination_deg}], best: {the best set's filter entry}}.\n"
+      "samples, reference_lost}], groups: [{group, trials, total_deg, ...}], mean}]}; with --sweep: {filter,\n"
+      "points: [{params, total_deg, heading_deg, inclination_deg, ...}], best: {the best set's filter entry}}.\n"
+      "samples: rows scored; reference_lost (NO-REF): rows with movement = 1 whose opt_quat is NaN (tracking\n"
+      "lost), left out of the metric and counted.\n"
+      "Memory: one trial is in memory at a time (loaded, run through every filter or sweep point, --threads\n"
+      "of them at once, released); peak at most 32 MiB + 128 bytes a row of the largest trial, plus 224 bytes\n"
+      "a row for each vqf-offline run going at once. A trial of more than 20000000 rows is refused.\n"
       "Example: imulab eval broad ../shared/data/broad --filter vqf --filter madgwick");
   auto o = std::make_shared<EvalOptions>();
   broad->add_option("dir", o->dir, "Directory of BROAD *.hdf5 trials (and trials.json)")->required();
   broad->add_option("--filter", o->filters, "Filter to evaluate (repeatable)")->type_name("NAME");
   broad->add_option("--params", o->params_file, "Filter parameters, TOML")->check(CLI::ExistingFile)->type_name("FILE");
   broad->add_option("--sweep", o->sweeps, "FILTER.PARAM=START:STEP:STOP grid axis (repeatable)")->type_name("SPEC");
-  broad->add_option("--threads", o->threads, "Trials evaluated at once")->check(CLI::Range(1, 2))->capture_default_str();
+  broad->add_option("--threads", o->threads, "Filter runs at once on the trial in memory")->check(CLI::Range(1, 2))->capture_default_str();
   broad->add_flag("--json", o->json, "One-line JSON");
   broad->callback([o, &exit_code] { exit_code = run_eval(*o); });
 }

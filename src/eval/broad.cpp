@@ -47,31 +47,41 @@ class TrialReader {
     return fs;
   }
 
-  // A floating-point dataset of shape (rows, cols), row-major, as doubles.
-  Result<std::vector<double>> matrix(const std::string& name, hsize_t cols, hsize_t& rows) const {
+  // The rows of a floating-point dataset of shape (rows, cols).
+  Result<hsize_t> matrix_rows(const std::string& name, hsize_t cols) const {
     IMULAB_TRY_ASSIGN(Handle ds, open_dataset(name));
     Handle type(H5Dget_type(ds.get()), H5Tclose);
     if (H5Tget_class(type.get()) != H5T_FLOAT) return fail("dataset " + name + ": not floating point");
     IMULAB_TRY_ASSIGN(auto dims, shape(ds.get(), name));
     if (dims.size() != 2 || dims[1] != cols)
       return fail("dataset " + name + ": shape " + shape_text(dims) + ", expected (N," + std::to_string(cols) + ")");
-    rows = dims[0];
-    std::vector<double> v(static_cast<size_t>(rows * cols));
-    if (!v.empty() && H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+    if (dims[0] > kMaxTrialRows)
+      return fail("dataset " + name + ": " + std::to_string(dims[0]) + " rows, more than the " +
+                  std::to_string(kMaxTrialRows) + " a trial may have");
+    return dims[0];
+  }
+
+  // The whole dataset (its shape checked by matrix_rows) as doubles,
+  // row-major, into `dst`: straight into the trial's vectors, no copy.
+  Status read_matrix(const std::string& name, double* dst) const {
+    IMULAB_TRY_ASSIGN(Handle ds, open_dataset(name));
+    if (H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, dst) < 0)
       return fail("dataset " + name + ": read failed");
-    return v;
+    return {};
   }
 
   // The movement flags, read with the dataset's own (native) integer or
   // enum type: BROAD stores an HDF5 enum over int8 {FALSE=0, TRUE=1}, and
   // HDF5 converts an enum to nothing else.
-  Result<std::vector<uint8_t>> movement(hsize_t& rows) const {
+  // `rows`: imu_gyr's, checked before anything is read.
+  Result<std::vector<uint8_t>> movement(hsize_t rows) const {
     const std::string name = "movement";
     IMULAB_TRY_ASSIGN(Handle ds, open_dataset(name));
     IMULAB_TRY_ASSIGN(auto dims, shape(ds.get(), name));
     if (dims.size() != 1 && !(dims.size() == 2 && dims[1] == 1))
       return fail("dataset movement: shape " + shape_text(dims) + ", expected (N,)");
-    rows = dims[0];
+    if (dims[0] != rows)
+      return fail("dataset movement: " + std::to_string(dims[0]) + " rows, imu_gyr has " + std::to_string(rows));
     Handle file_type(H5Dget_type(ds.get()), H5Tclose);
     Handle native(H5Tget_native_type(file_type.get(), H5T_DIR_ASCEND), H5Tclose);
     const H5T_class_t cls = H5Tget_class(native.get());
@@ -143,11 +153,9 @@ class TrialReader {
   hid_t file_ = -1;
 };
 
-std::vector<Vec3> to_vec3(const std::vector<double>& v) {
-  std::vector<Vec3> out(v.size() / 3);
-  for (size_t i = 0; i < out.size(); ++i) out[i] = Vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
-  return out;
-}
+// The vectors are read as flat arrays of doubles: Eigen's fixed-size types
+// are their coefficients and nothing else.
+static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Quat) == 4 * sizeof(double));
 
 bool has_nan(const Quat& q) { return !std::isfinite(q.w() + q.x() + q.y() + q.z()); }
 
@@ -160,28 +168,33 @@ Result<BroadTrial> load_broad_trial(const std::string& path) {
   BroadTrial t;
   t.name = std::filesystem::path(path).stem().string();
   IMULAB_TRY_ASSIGN(t.sampling_rate_hz, r.sampling_rate_hz());
-  hsize_t rows_gyr = 0, rows = 0;
-  IMULAB_TRY_ASSIGN(auto gyr, r.matrix("imu_gyr", 3, rows_gyr));
-  t.gyr_rad_s = to_vec3(gyr);
-  auto same_rows = [&](const char* name) -> Status {
+  IMULAB_TRY_ASSIGN(const hsize_t rows_gyr, r.matrix_rows("imu_gyr", 3));
+  auto same_rows = [&](const char* name, hsize_t rows) -> Status {
     if (rows != rows_gyr)
       return r.fail(std::string("dataset ") + name + ": " + std::to_string(rows) + " rows, imu_gyr has " +
                     std::to_string(rows_gyr));
     return {};
   };
-  IMULAB_TRY_ASSIGN(auto acc, r.matrix("imu_acc", 3, rows));
-  IMULAB_TRY(same_rows("imu_acc"));
-  t.acc_mps2 = to_vec3(acc);
-  IMULAB_TRY_ASSIGN(auto mag, r.matrix("imu_mag", 3, rows));
-  IMULAB_TRY(same_rows("imu_mag"));
-  t.mag_uT = to_vec3(mag);
-  IMULAB_TRY_ASSIGN(auto quat, r.matrix("opt_quat", 4, rows));
-  IMULAB_TRY(same_rows("opt_quat"));
-  t.opt_quat.resize(rows);
-  for (size_t i = 0; i < t.opt_quat.size(); ++i)  // stored w, x, y, z (scalar first), as Eigen's constructor
-    t.opt_quat[i] = Quat(quat[4 * i], quat[4 * i + 1], quat[4 * i + 2], quat[4 * i + 3]);
-  IMULAB_TRY_ASSIGN(t.movement, r.movement(rows));
-  IMULAB_TRY(same_rows("movement"));
+  // Every shape first, then the reads: a mismatch costs no memory.
+  for (const char* name : {"imu_acc", "imu_mag"}) {
+    IMULAB_TRY_ASSIGN(const hsize_t rows, r.matrix_rows(name, 3));
+    IMULAB_TRY(same_rows(name, rows));
+  }
+  IMULAB_TRY_ASSIGN(const hsize_t rows_quat, r.matrix_rows("opt_quat", 4));
+  IMULAB_TRY(same_rows("opt_quat", rows_quat));
+  const auto n = static_cast<size_t>(rows_gyr);
+  for (auto [name, v] : {std::pair{"imu_gyr", &t.gyr_rad_s}, std::pair{"imu_acc", &t.acc_mps2},
+                         std::pair{"imu_mag", &t.mag_uT}}) {
+    v->resize(n);
+    if (n) IMULAB_TRY(r.read_matrix(name, v->data()->data()));
+  }
+  t.opt_quat.resize(n);
+  if (n) IMULAB_TRY(r.read_matrix("opt_quat", t.opt_quat.data()->coeffs().data()));
+  for (auto& q : t.opt_quat) {  // stored w, x, y, z (scalar first); Eigen keeps x, y, z, w
+    const double* c = q.coeffs().data();
+    q = Quat(c[0], c[1], c[2], c[3]);
+  }
+  IMULAB_TRY_ASSIGN(t.movement, r.movement(rows_gyr));
   return t;
 }
 
@@ -209,30 +222,42 @@ ErrorAngles orientation_error(const Quat& est, const Quat& ref) {
   return e;
 }
 
+Status RmseAccumulator::add(size_t row, const Quat& est, const Quat& ref, uint8_t movement) {
+  if (movement != 1) return {};
+  if (has_nan(ref)) {
+    ++counts_.reference_lost;
+    return {};
+  }
+  if (has_nan(est))
+    return make_error(ErrorKind::InvalidArgument, "metric: the estimate is not finite at sample " + std::to_string(row));
+  const ErrorAngles e = orientation_error(est, ref);
+  sum_total_ += e.total_deg * e.total_deg;
+  sum_heading_ += e.heading_deg * e.heading_deg;
+  sum_incl_ += e.inclination_deg * e.inclination_deg;
+  ++counts_.samples;
+  return {};
+}
+
+Result<Rmse> RmseAccumulator::result() const {
+  if (counts_.samples == 0)
+    return make_error(ErrorKind::InvalidArgument, "metric: no sample with movement == 1 and a reference");
+  Rmse r = counts_;
+  const double n = static_cast<double>(r.samples);
+  r.total_deg = std::sqrt(sum_total_ / n);
+  r.heading_deg = std::sqrt(sum_heading_ / n);
+  r.inclination_deg = std::sqrt(sum_incl_ / n);
+  return r;
+}
+
 Result<Rmse> broad_rmse(const std::vector<Quat>& est, const std::vector<Quat>& ref,
                         const std::vector<uint8_t>& movement) {
   if (est.size() != ref.size() || ref.size() != movement.size())
     return make_error(ErrorKind::InvalidArgument, "metric: " + std::to_string(est.size()) + " estimates, " +
                                                       std::to_string(ref.size()) + " references, " +
                                                       std::to_string(movement.size()) + " movement flags");
-  double sum_total = 0.0, sum_heading = 0.0, sum_incl = 0.0;
-  Rmse r;
-  for (size_t i = 0; i < est.size(); ++i) {
-    if (movement[i] != 1 || has_nan(ref[i])) continue;
-    if (has_nan(est[i])) return make_error(ErrorKind::InvalidArgument, "metric: the estimate is not finite at sample " + std::to_string(i));
-    const ErrorAngles e = orientation_error(est[i], ref[i]);
-    sum_total += e.total_deg * e.total_deg;
-    sum_heading += e.heading_deg * e.heading_deg;
-    sum_incl += e.inclination_deg * e.inclination_deg;
-    ++r.samples;
-  }
-  if (r.samples == 0)
-    return make_error(ErrorKind::InvalidArgument, "metric: no sample with movement == 1 and a reference");
-  const double n = static_cast<double>(r.samples);
-  r.total_deg = std::sqrt(sum_total / n);
-  r.heading_deg = std::sqrt(sum_heading / n);
-  r.inclination_deg = std::sqrt(sum_incl / n);
-  return r;
+  RmseAccumulator acc;
+  for (size_t i = 0; i < est.size(); ++i) IMULAB_TRY(acc.add(i, est[i], ref[i], movement[i]));
+  return acc.result();
 }
 
 Result<BroadGroups> load_broad_groups(const std::string& path) {
@@ -275,6 +300,7 @@ Rmse mean_rmse(const std::vector<TrialScore>& scores) {
     m.heading_deg += s.rmse.heading_deg;
     m.inclination_deg += s.rmse.inclination_deg;
     m.samples += s.rmse.samples;
+    m.reference_lost += s.rmse.reference_lost;
   }
   if (scores.empty()) return m;
   const double n = static_cast<double>(scores.size());

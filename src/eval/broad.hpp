@@ -28,8 +28,18 @@ struct BroadTrial {
   size_t size() const { return gyr_rad_s.size(); }
 };
 
+// The most rows a trial may have: 20 000 000 (19 h at BROAD's 285.7 Hz;
+// its trials have 47 000-60 000). A larger one is refused in one line
+// before anything is read, so the memory bound (README) stays a number.
+constexpr size_t kMaxTrialRows = 20'000'000;
+
+// Bytes a loaded trial holds per row (three Vec3, a Quat and the flag).
+constexpr size_t kTrialBytesPerRow = 3 * sizeof(Vec3) + sizeof(Quat) + sizeof(uint8_t);
+
 // Reads one BROAD HDF5 file. Errors name the file and the dataset or
-// attribute (missing, wrong shape, rows disagreeing, unsupported type).
+// attribute (missing, wrong shape, rows disagreeing, unsupported type, more
+// than kMaxTrialRows). The datasets are read straight into the trial's
+// vectors: no second copy of a trial is held while it loads.
 Result<BroadTrial> load_broad_trial(const std::string& path);
 
 // The *.hdf5 files of a directory, sorted by name (the trial number first).
@@ -52,7 +62,24 @@ struct Rmse {
   double total_deg = 0.0;
   double heading_deg = 0.0;
   double inclination_deg = 0.0;
-  size_t samples = 0;  // samples that entered the mean
+  size_t samples = 0;          // samples that entered the mean
+  size_t reference_lost = 0;   // movement == 1 but no reference (NaN opt_quat: tracking lost), left out
+};
+
+// The metric one sample at a time, in any order, so that no estimate need
+// be stored: sums of squares, not errors, are kept.
+class RmseAccumulator {
+ public:
+  // Sample `row`'s estimate against its reference. Left out: movement != 1,
+  // and a NaN reference (counted in reference_lost). A non-finite estimate
+  // on a counted sample is an error naming the row.
+  Status add(size_t row, const Quat& est, const Quat& ref, uint8_t movement);
+  // Errors: no sample counted.
+  Result<Rmse> result() const;
+
+ private:
+  double sum_total_ = 0.0, sum_heading_ = 0.0, sum_incl_ = 0.0;
+  Rmse counts_;
 };
 // Errors: sizes that differ, or no sample left to average.
 Result<Rmse> broad_rmse(const std::vector<Quat>& est, const std::vector<Quat>& ref,

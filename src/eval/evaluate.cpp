@@ -15,37 +15,62 @@ std::vector<fusion::ImuSample> imu_samples(const BroadTrial& trial) {
   return out;
 }
 
-std::vector<Quat> run_causal(fusion::OrientationFilter& filter, const std::vector<fusion::ImuSample>& samples) {
-  std::vector<Quat> out;
-  out.reserve(samples.size());
-  for (const auto& s : samples) out.push_back(filter.update(s).earth_from_sensor);
-  return out;
+Result<Rmse> score_causal(fusion::OrientationFilter& filter, const BroadTrial& trial) {
+  RmseAccumulator acc;
+  for (size_t i = 0; i < trial.size(); ++i) {
+    const Quat q = filter.update({trial.gyr_rad_s[i], trial.acc_mps2[i], trial.mag_uT[i]}).earth_from_sensor;
+    IMULAB_TRY(acc.add(i, q, trial.opt_quat[i], trial.movement[i]));
+  }
+  return acc.result();
 }
+
+namespace {
+
+// Runs work(i) for i in [0, n) on `threads` threads (1 or 2).
+template <typename Work>
+void parallel_for(size_t n, unsigned threads, const Work& work) {
+  std::atomic<size_t> next{0};
+  auto loop = [&] {
+    for (size_t i = next++; i < n; i = next++) work(i);
+  };
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < std::min<size_t>(std::clamp(threads, 1u, 2u), n); ++t) pool.emplace_back(loop);
+  loop();
+  for (auto& t : pool) t.join();
+}
+
+}  // namespace
 
 Result<std::vector<TrialScore>> evaluate(const std::vector<BroadTrial>& trials, const Estimator& estimator,
                                          unsigned threads) {
   std::vector<std::optional<Result<Rmse>>> results(trials.size());
-  std::atomic<size_t> next{0};
-  auto work = [&] {
-    for (size_t i = next++; i < trials.size(); i = next++) {
-      auto est = estimator(trials[i]);
-      if (!est.ok()) {
-        results[i].emplace(std::move(est.error()));
-        continue;
-      }
-      results[i].emplace(broad_rmse(*est, trials[i].opt_quat, trials[i].movement));
-    }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < std::clamp(threads, 1u, 2u); ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
+  parallel_for(trials.size(), threads, [&](size_t i) { results[i].emplace(estimator(trials[i])); });
   std::vector<TrialScore> out;
   for (size_t i = 0; i < trials.size(); ++i) {
     auto& r = *results[i];
     if (!r.ok()) return std::move(r.error()).with_device(trials[i].name);
     out.push_back({trials[i].name, *r});
   }
+  return out;
+}
+
+Result<std::vector<std::vector<TrialScore>>> evaluate_files(const std::vector<std::string>& files,
+                                                            const std::vector<Estimator>& estimators,
+                                                            unsigned threads,
+                                                            const std::function<void(const BroadTrial&)>& on_trial) {
+  std::vector<std::vector<TrialScore>> out(estimators.size());
+  for (const auto& file : files) {
+    Result<BroadTrial> trial = load_broad_trial(file);
+    if (!trial) return std::move(trial.error());
+    if (on_trial) on_trial(*trial);
+    std::vector<std::optional<Result<Rmse>>> results(estimators.size());
+    parallel_for(estimators.size(), threads, [&](size_t e) { results[e].emplace(estimators[e](*trial)); });
+    for (size_t e = 0; e < estimators.size(); ++e) {
+      auto& r = *results[e];
+      if (!r.ok()) return std::move(r.error()).with_device(file);
+      out[e].push_back({trial->name, *r});
+    }
+  }  // each trial is released before the next is read
   return out;
 }
 

@@ -15,10 +15,22 @@ namespace {
 
 using hdf5::Handle;
 
-void matrix(hid_t file, const std::string& name, const std::vector<double>& values, hsize_t cols) {
+// Dataset creation properties: contiguous, or chunks of 4096 rows, deflated.
+Handle creation(bool gzip, int rank, hsize_t rows, hsize_t cols) {
+  Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  if (gzip && rows > 0) {
+    const hsize_t chunk[2] = {std::min<hsize_t>(rows, 4096), cols};
+    H5Pset_chunk(dcpl.get(), rank, chunk);
+    H5Pset_deflate(dcpl.get(), 1);
+  }
+  return dcpl;
+}
+
+void matrix(hid_t file, const std::string& name, const std::vector<double>& values, hsize_t cols, bool gzip) {
   const hsize_t dims[2] = {values.size() / cols, cols};
   Handle space(H5Screate_simple(2, dims, nullptr), H5Sclose);
-  Handle ds(H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Handle dcpl = creation(gzip, 2, dims[0], cols);
+  Handle ds(H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose);
   ASSERT_TRUE(ds.ok()) << name;
   ASSERT_GE(H5Dwrite(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0) << name;
 }
@@ -41,15 +53,23 @@ void write_broad_file(const std::string& path, const BroadTrial& t, const WriteO
     Handle attr(H5Acreate2(file.get(), "sampling_rate", H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
     ASSERT_GE(H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, &t.sampling_rate_hz), 0);
   }
+  if (o.oversize_rows > 0) {  // chunks never written take no space: a huge shape in a small file
+    const hsize_t dims[2] = {o.oversize_rows, 3};
+    Handle space(H5Screate_simple(2, dims, nullptr), H5Sclose);
+    Handle dcpl = creation(true, 2, dims[0], 3);
+    Handle ds(H5Dcreate2(file.get(), "imu_gyr", H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose);
+    ASSERT_TRUE(ds.ok());
+  }
   for (const auto& [name, v] : {std::pair{"imu_gyr", &t.gyr_rad_s}, std::pair{"imu_acc", &t.acc_mps2},
                                 std::pair{"imu_mag", &t.mag_uT}}) {
+    if (o.oversize_rows > 0 && std::string(name) == "imu_gyr") continue;
     const hsize_t cols = o.two_column_dataset == name ? 2 : 3;
-    if (out(name)) matrix(file.get(), name, flat(*v, cols), cols);
+    if (out(name)) matrix(file.get(), name, flat(*v, cols), cols, o.gzip);
   }
   if (out("opt_quat")) {
     std::vector<double> q;
     for (const auto& x : t.opt_quat) q.insert(q.end(), {x.w(), x.x(), x.y(), x.z()});
-    matrix(file.get(), "opt_quat", q, 4);
+    matrix(file.get(), "opt_quat", q, 4, o.gzip);
   }
   if (!out("movement")) return;
   std::vector<int8_t> m(t.movement.begin(), t.movement.end());
@@ -67,7 +87,8 @@ void write_broad_file(const std::string& path, const BroadTrial& t, const WriteO
     H5Tenum_insert(type.get(), "FALSE", &f);
     H5Tenum_insert(type.get(), "TRUE", &tr);
   }
-  Handle ds(H5Dcreate2(file.get(), "movement", type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Handle dcpl = creation(o.gzip, 1, n, 1);
+  Handle ds(H5Dcreate2(file.get(), "movement", type.get(), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose);
   ASSERT_TRUE(ds.ok());
   ASSERT_GE(H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, m.data()), 0);
 }

@@ -15,6 +15,8 @@ struct WriteOptions {
   std::set<std::string> leave_out;     // dataset or attribute names not to write
   std::string two_column_dataset;      // write this (N,3) dataset as (N,2) instead
   int movement_value_override = -1;    // >= 0: the first movement row holds this value
+  bool gzip = false;                   // chunked and gzip-compressed, as BROAD's own files are
+  unsigned long long oversize_rows = 0;  // > 0: imu_gyr declared with this many rows, chunked, none written
 };
 
 // Fails the calling test (gtest ADD_FAILURE) when HDF5 refuses.

@@ -1,6 +1,7 @@
 // End-to-end: `imulab eval broad` on trials the test writes (exact sensor
 // signals for a known orientation), its tables, JSON, sweep and errors.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include "broad_file.hpp"
 #include "core/units.hpp"
 #include "run_command.hpp"
+#include "scratch_dir.hpp"
 
 namespace imulab::eval {
 namespace {
@@ -115,6 +117,61 @@ TEST(EvalBroadCli, BadInputIsAOneLineErrorWithExitStatus2) {
   expect_usage_error({trial_dir(), "--sweep", "vqf.tau_acc_s"}, "--sweep vqf.tau_acc_s");
   expect_usage_error({trial_dir(), "--sweep", "vqf.no_such=1,2"}, "unknown parameter 'no_such'");
   expect_usage_error({trial_dir(), "--filter", "vqf", "--sweep", "madgwick.beta_rad_s=0.1"}, "--filter names another");
+}
+
+// The stated bound (src/eval/README.md "Memory", --help): peak resident
+// memory at most 32 MiB + 128 bytes a row of the largest trial (one trial in
+// memory at a time, its estimates scored as they come), and with vqf-offline
+// another 224 bytes a row for each of its runs going at once (--threads).
+// Two trials of 600 000 rows (30 s at 20 kHz), gzip-compressed as BROAD's
+// are: each one held is 60 MiB (105 bytes a row), so holding both, or one
+// twice over, is beyond the bound (105 MiB; measured 81 MiB, and 310 MiB
+// before, when every trial and its estimates were held). ru_maxrss is in KiB.
+double bound_kb(double rows, double offline_runs) {
+  return 32.0 * 1024.0 + (128.0 + 224.0 * offline_runs) * rows / 1024.0;
+}
+
+// Written by a child process: posix_spawn shares the spawning process's
+// memory until exec, and Linux carries that memory's peak into the child's
+// ru_maxrss, so this process must never itself hold the 100 MB the
+// writing takes, or every measurement below would read at least that.
+const std::string& large_trial_dir() {
+  static const imulab::testing::ScratchDir scratch("imulab_test_cli_eval_large");  // 50 MB, removed at exit
+  static const std::string dir = [] {
+    const std::filesystem::path d = scratch.path();
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      for (const char* name : {"01_large", "02_large"})
+        test::write_broad_file((d / (std::string(name) + ".hdf5")).string(), test::synthetic_trial(name, 20000.0),
+                               {.gzip = true});
+      ::_exit(::testing::Test::HasFailure() ? 1 : 0);
+    }
+    int status = -1;
+    EXPECT_EQ(::waitpid(pid, &status, 0), pid);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "writing the large trials failed";
+    return d.string();
+  }();
+  return dir;
+}
+
+TEST(EvalBroadCli, MemoryIsBoundedByTheLargestTrialNotByAllOfThem) {
+  constexpr double kRows = 600000.0;
+  for (const auto& [filters, offline] : std::vector<std::pair<std::vector<std::string>, double>>{
+           {{"--filter", "vqf", "--filter", "madgwick"}, 0.0}, {{"--filter", "vqf-offline"}, 1.0}}) {
+    std::vector<std::string> argv{imulab_binary(), "eval", "broad", large_trial_dir(), "--json"};
+    argv.insert(argv.end(), filters.begin(), filters.end());
+    auto r = run_command(argv);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json j = json::parse(r.out);
+    ASSERT_EQ(j["filters"][0]["trials"].size(), 2u);
+    EXPECT_EQ(j["filters"][0]["trials"][1]["samples"], 400001 - 10);  // 5..25 s at 20 kHz, 10 rows lost
+    EXPECT_LT(j["filters"][0]["trials"][1]["inclination_deg"].get<double>(), 0.5);  // the filter really ran
+    const double bound = bound_kb(kRows, offline);
+    EXPECT_GT(r.max_rss_kb, 0);
+    EXPECT_LE(static_cast<double>(r.max_rss_kb), bound) << filters.back() << ": peak " << r.max_rss_kb << " kB";
+    std::printf("eval broad %s, 2 x 600000 rows: peak %ld kB, bound %.0f kB\n", filters.back().c_str(), r.max_rss_kb,
+                bound);
+  }
 }
 
 TEST(EvalBroadCli, HelpTeachesTheMetric) {

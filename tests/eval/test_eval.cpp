@@ -87,6 +87,7 @@ TEST(BroadMetric, RmseLeavesOutNanReferencesAndSamplesWithoutMovement) {
   auto r = broad_rmse(est, ref, movement);
   ASSERT_TRUE(r.ok()) << r.error().to_string();
   EXPECT_EQ(r->samples, 3u);
+  EXPECT_EQ(r->reference_lost, 1u);  // sample 3: moving, tracking lost
   EXPECT_NEAR(r->heading_deg, std::sqrt((1.0 + 9.0 + 25.0) / 3.0), 1e-9);
   EXPECT_NEAR(r->total_deg, r->heading_deg, 1e-9);
   EXPECT_NEAR(r->inclination_deg, 0.0, 1e-5);
@@ -157,6 +158,8 @@ TEST(BroadLoader, ErrorsNameTheFileAndTheDataset) {
   expect_load_error({.leave_out = {"sampling_rate"}}, "sampling_rate");
   expect_load_error({.two_column_dataset = "imu_mag"}, "dataset imu_mag: shape (600,2), expected (N,3)");
   expect_load_error({.movement_value_override = 2}, "dataset movement: row 100 holds 2");
+  // Refused from its shape, before a byte is read or allocated (the memory bound).
+  expect_load_error({.oversize_rows = kMaxTrialRows + 1}, "dataset imu_gyr: 20000001 rows, more than the 20000000");
 }
 
 TEST(BroadLoader, ANonHdf5FileIsAnIoError) {
@@ -240,12 +243,12 @@ TEST(Evaluate, ScoresEveryTrialInOrderOnTwoThreads) {
   std::vector<BroadTrial> trials;
   for (int i = 0; i < 5; ++i)
     trials.push_back(test::synthetic_trial("t" + std::to_string(i), 20.0, deg_to_rad(i + 1.0)));
-  const Estimator truth = [](const BroadTrial& t) -> Result<std::vector<Quat>> {
+  const Estimator truth = [](const BroadTrial& t) -> Result<Rmse> {
     const BroadTrial clean = test::synthetic_trial(t.name, t.sampling_rate_hz);
     std::vector<Quat> q = clean.opt_quat;
     for (auto& x : q)
       if (std::isnan(x.w())) x = Quat::Identity();  // rows the metric leaves out
-    return q;
+    return broad_rmse(q, t.opt_quat, t.movement);
   };
   for (unsigned threads : {1u, 2u}) {
     auto r = evaluate(trials, truth, threads);
@@ -262,9 +265,9 @@ TEST(Evaluate, ScoresEveryTrialInOrderOnTwoThreads) {
 
 TEST(Evaluate, AnEstimatorErrorNamesTheTrial) {
   std::vector<BroadTrial> trials = {test::synthetic_trial("good", 20.0), test::synthetic_trial("bad", 20.0)};
-  const Estimator failing = [](const BroadTrial& t) -> Result<std::vector<Quat>> {
+  const Estimator failing = [](const BroadTrial& t) -> Result<Rmse> {
     if (t.name == "bad") return make_error(ErrorKind::InvalidArgument, "refused");
-    return t.opt_quat;
+    return broad_rmse(t.opt_quat, t.opt_quat, t.movement);
   };
   auto r = evaluate(trials, failing, 2);
   ASSERT_FALSE(r.ok());

@@ -32,9 +32,9 @@ class SharedBroad : public ::testing::Test {
     if (!std::filesystem::is_directory(kDir)) GTEST_SKIP() << "no shared BROAD data at " << kDir;
   }
   static Rmse mean_of(const std::string& filter, const fusion::ParamMap& params) {
-    const Estimator est = [&](const BroadTrial& t) -> Result<std::vector<Quat>> {
+    const Estimator est = [&](const BroadTrial& t) -> Result<Rmse> {
       IMULAB_TRY_ASSIGN(auto f, fusion::make_filter(filter, 1.0 / t.sampling_rate_hz, params));
-      return run_causal(*f, imu_samples(t));
+      return score_causal(*f, t);
     };
     auto r = evaluate(trials_, est, 2);
     EXPECT_TRUE(r.ok()) << r.error().to_string();
