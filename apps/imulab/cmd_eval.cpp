@@ -290,6 +290,10 @@ void add_eval_command(CLI::App& app, int& exit_code) {
       "Memory: one trial is in memory at a time (loaded, run through every filter or sweep point, --threads\n"
       "of them at once, released); peak at most 32 MiB + 128 bytes a row of the largest trial, plus 224 bytes\n"
       "a row for each vqf-offline run going at once. A trial of more than 20000000 rows is refused.\n"
+      "Refused, in one line naming the file, dataset and row (src/eval/README.md): NaN/Inf IMU values, a\n"
+      "dead axis, clipped gyro/accelerometer runs, gyro in °/s, accelerometer in g, field in gauss or nT,\n"
+      "a sampling_rate outside 1-100000 Hz, an opt_quat row partly NaN or not of unit norm, under 1 s\n"
+      "of scored rows or of rows before the first moving one, datasets of different lengths.\n"
       "Example: imulab eval broad ../shared/data/broad --filter vqf --filter madgwick");
   auto o = std::make_shared<EvalOptions>();
   broad->add_option("dir", o->dir, "Directory of BROAD *.hdf5 trials (and trials.json)")->required();

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 
 #include "core/text_file.hpp"
 #include "core/units.hpp"
@@ -159,6 +160,155 @@ static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Quat) == 4 * sizeof(d
 
 bool has_nan(const Quat& q) { return !std::isfinite(q.w() + q.x() + q.y() + q.z()); }
 
+std::string num(double v) {
+  std::ostringstream o;
+  o.precision(4);
+  o << v;
+  return o.str();
+}
+
+const char* axis_name(int c) { return c == 0 ? "x" : c == 1 ? "y" : c == 2 ? "z" : "w"; }
+
+// The limits of what a BROAD-shaped trial may hold, and why.
+// A sampling rate outside this is a period, a wrong unit or garbage
+// (BROAD: 285.7 Hz; MEMS IMUs sample at 1 Hz to a few kHz).
+constexpr double kMinRate_hz = 1.0, kMaxRate_hz = 100000.0;
+// Seconds of data a filter starts from before the first scored row (the
+// rest phase is its convergence time; BROAD's trials rest 26-48 s), and
+// seconds of scored rows the metric needs to be a mean of something.
+constexpr double kMinStartup_s = 1.0, kMinScored_s = 1.0;
+// A row of opt_quat is a unit quaternion (BROAD's deviate by < 1e-15).
+constexpr double kUnitTolerance = 1e-3;
+// |ω| beyond 4000 °/s (the widest MEMS gyroscope range) read as rad/s is
+// not a rate any such gyroscope measures: °/s written where rad/s belongs
+// (BROAD's largest is 25 rad/s). Slow trials in °/s stay below this: the
+// check is by magnitude, as the CSV import's unit check is.
+constexpr double kMaxRate_rad_s = 4000.0 * units::kRadPerDeg;
+// The median |a| of a trial (mostly gravity) and |m| (the Earth's field,
+// 25-65 µT), as in calib/csv_import.cpp's check_magnitudes.
+constexpr double kMinAcc_mps2 = 0.3 * units::kStandardGravity_mps2, kMaxAcc_mps2 = 3.0 * units::kStandardGravity_mps2;
+constexpr double kMinMag_uT = 5.0, kMaxMag_uT = 500.0;
+// Clipped: an axis held at its trial extreme for this many rows in a row,
+// at a magnitude no smaller than the narrowest full-scale range of its
+// kind (250 °/s, 2 g): a real signal's peak is not flat for 5 samples
+// (BROAD's extremes are held 1-2 rows); a clipped sensor's is.
+constexpr size_t kClipRun = 5;
+constexpr double kMinFullScaleGyr_rad_s = 250.0 * units::kRadPerDeg, kMinFullScaleAcc_mps2 = 2.0 * units::kStandardGravity_mps2;
+
+double median_norm(const std::vector<Vec3>& v) {
+  std::vector<double> n(v.size());
+  for (size_t i = 0; i < v.size(); ++i) n[i] = v[i].norm();
+  const auto mid = n.begin() + static_cast<std::ptrdiff_t>(n.size() / 2);
+  std::nth_element(n.begin(), mid, n.end());
+  return *mid;
+}
+
+Status check_finite(const TrialReader& r, const std::string& name, const std::vector<Vec3>& v) {
+  for (size_t i = 0; i < v.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      if (!std::isfinite(v[i][c]))
+        return r.fail("dataset " + name + ": row " + std::to_string(i) + " column " + std::to_string(c) + " (" +
+                      axis_name(c) + ") is " + (std::isnan(v[i][c]) ? "NaN" : "infinite"));
+  return {};
+}
+
+// Dead axes and clipped runs of one IMU dataset; min_full_scale 0: no clip check.
+Status check_axes(const TrialReader& r, const std::string& name, const std::vector<Vec3>& v, double min_full_scale) {
+  for (int c = 0; c < 3; ++c) {
+    double lo = v[0][c], hi = v[0][c];
+    for (const auto& x : v) lo = std::min(lo, x[c]), hi = std::max(hi, x[c]);
+    if (lo == hi)
+      return r.fail("dataset " + name + ": column " + std::to_string(c) + " (" + axis_name(c) + ") holds " + num(lo) +
+                    " in all " + std::to_string(v.size()) + " rows: a dead axis");
+    if (min_full_scale <= 0.0) continue;
+    for (const double extreme : {lo, hi}) {
+      if (std::abs(extreme) < min_full_scale) continue;
+      size_t run = 0;
+      for (size_t i = 0; i < v.size(); ++i) {
+        run = v[i][c] == extreme ? run + 1 : 0;
+        if (run == kClipRun) {
+          size_t end = i;
+          while (end + 1 < v.size() && v[end + 1][c] == extreme) ++end;
+          return r.fail("dataset " + name + ": rows " + std::to_string(i + 1 - kClipRun) + "-" + std::to_string(end) +
+                        " of column " + std::to_string(c) + " (" + axis_name(c) + ") sit at its extreme " + num(extreme) +
+                        ": clipped (saturated) samples, which a filter would take for the true value");
+        }
+      }
+    }
+  }
+  return {};
+}
+
+// What load_broad_trial refuses beyond the shapes (issue 9: bad analysis
+// inputs are errors, never NaN results). Lost tracking (opt_quat NaN in
+// all four) is BROAD's own marking, not an error: the metric leaves those
+// rows out and counts them.
+Status check_trial(const TrialReader& r, const BroadTrial& t) {
+  const double fs = t.sampling_rate_hz;
+  if (fs < kMinRate_hz || fs > kMaxRate_hz)
+    return r.fail("attribute sampling_rate: " + num(fs) + " Hz, outside " + num(kMinRate_hz) + "-" + num(kMaxRate_hz) +
+                  " Hz (BROAD: 285.7): a period or a wrong unit?");
+  if (t.size() < 2) return r.fail("dataset imu_gyr: " + std::to_string(t.size()) + " row(s): too short for any filter");
+  IMULAB_TRY(check_finite(r, "imu_gyr", t.gyr_rad_s));
+  IMULAB_TRY(check_finite(r, "imu_acc", t.acc_mps2));
+  IMULAB_TRY(check_finite(r, "imu_mag", t.mag_uT));
+  // Units before clipping: a full scale means nothing in the wrong unit.
+  size_t fastest = 0;
+  for (size_t i = 1; i < t.size(); ++i)
+    if (t.gyr_rad_s[i].norm() > t.gyr_rad_s[fastest].norm()) fastest = i;
+  if (t.gyr_rad_s[fastest].norm() > kMaxRate_rad_s)
+    return r.fail("dataset imu_gyr: row " + std::to_string(fastest) + " turns at " + num(t.gyr_rad_s[fastest].norm()) +
+                  " rad/s, beyond the 4000 °/s of any MEMS gyroscope: the values look like °/s (BROAD: rad/s)");
+  const double acc = median_norm(t.acc_mps2);
+  if (acc < kMinAcc_mps2 || acc > kMaxAcc_mps2) {
+    const double g = units::kStandardGravity_mps2;
+    std::string why = ": check the unit (BROAD: m/s²)";
+    if (acc * g >= kMinAcc_mps2 && acc * g <= kMaxAcc_mps2) why = ": the values look like g (BROAD: m/s²)";
+    return r.fail("dataset imu_acc: the median |acceleration| is " + num(acc) + " m/s², outside " + num(kMinAcc_mps2) +
+                  "-" + num(kMaxAcc_mps2) + " (gravity is 9.81)" + why);
+  }
+  const double mag = median_norm(t.mag_uT);
+  if (mag < kMinMag_uT || mag > kMaxMag_uT) {
+    std::string why = ": check the unit (BROAD: µT)";
+    if (mag * units::kMicroteslaPerGauss >= kMinMag_uT && mag * units::kMicroteslaPerGauss <= kMaxMag_uT)
+      why = ": the values look like gauss (BROAD: µT)";
+    else if (mag / 1000.0 >= kMinMag_uT && mag / 1000.0 <= kMaxMag_uT)
+      why = ": the values look like nT (BROAD: µT)";
+    return r.fail("dataset imu_mag: the median |field| is " + num(mag) + " µT, outside " + num(kMinMag_uT) + "-" +
+                  num(kMaxMag_uT) + " (the Earth's is 25-65)" + why);
+  }
+  IMULAB_TRY(check_axes(r, "imu_gyr", t.gyr_rad_s, kMinFullScaleGyr_rad_s));
+  IMULAB_TRY(check_axes(r, "imu_acc", t.acc_mps2, kMinFullScaleAcc_mps2));
+  IMULAB_TRY(check_axes(r, "imu_mag", t.mag_uT, 0.0));  // its repeats are its slower update (BROAD: 3-5 rows), not clipping
+  size_t first_moving = t.size(), scored = 0;
+  for (size_t i = 0; i < t.size(); ++i) {
+    const Quat& q = t.opt_quat[i];
+    const int nans = std::isnan(q.w()) + std::isnan(q.x()) + std::isnan(q.y()) + std::isnan(q.z());
+    if (nans > 0 && nans < 4)
+      return r.fail("dataset opt_quat: row " + std::to_string(i) +
+                    " is NaN in only some components (lost tracking is NaN in all four)");
+    if (nans == 0) {
+      if (!q.coeffs().allFinite()) return r.fail("dataset opt_quat: row " + std::to_string(i) + " is infinite");
+      if (std::abs(q.norm() - 1.0) > kUnitTolerance)
+        return r.fail("dataset opt_quat: row " + std::to_string(i) + " has norm " + num(q.norm()) +
+                      ", not a unit quaternion");
+    }
+    if (t.movement[i] == 1) {
+      first_moving = std::min(first_moving, i);
+      scored += nans == 0;
+    }
+  }
+  if (static_cast<double>(scored) < kMinScored_s * fs)
+    return r.fail("dataset movement: " + std::to_string(scored) + " rows with movement TRUE and a reference (" +
+                  num(static_cast<double>(scored) / fs) + " s), fewer than the " + num(kMinScored_s) +
+                  " s the metric needs: too short");
+  if (static_cast<double>(first_moving) < kMinStartup_s * fs)
+    return r.fail("dataset movement: the first row with movement TRUE is row " + std::to_string(first_moving) + " (" +
+                  num(static_cast<double>(first_moving) / fs) + " s), less than the " + num(kMinStartup_s) +
+                  " s of data a filter starts from before it is scored: too short a start");
+  return {};
+}
+
 }  // namespace
 
 Result<BroadTrial> load_broad_trial(const std::string& path) {
@@ -195,6 +345,7 @@ Result<BroadTrial> load_broad_trial(const std::string& path) {
     q = Quat(c[0], c[1], c[2], c[3]);
   }
   IMULAB_TRY_ASSIGN(t.movement, r.movement(rows_gyr));
+  IMULAB_TRY(check_trial(r, t));
   return t;
 }
 

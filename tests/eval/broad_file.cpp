@@ -26,8 +26,9 @@ Handle creation(bool gzip, int rank, hsize_t rows, hsize_t cols) {
   return dcpl;
 }
 
-void matrix(hid_t file, const std::string& name, const std::vector<double>& values, hsize_t cols, bool gzip) {
-  const hsize_t dims[2] = {values.size() / cols, cols};
+void matrix(hid_t file, const std::string& name, const std::vector<double>& values, hsize_t cols, bool gzip,
+            bool one_short) {
+  const hsize_t dims[2] = {values.size() / cols - (one_short && !values.empty() ? 1 : 0), cols};
   Handle space(H5Screate_simple(2, dims, nullptr), H5Sclose);
   Handle dcpl = creation(gzip, 2, dims[0], cols);
   Handle ds(H5Dcreate2(file, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT), H5Dclose);
@@ -64,12 +65,12 @@ void write_broad_file(const std::string& path, const BroadTrial& t, const WriteO
                                 std::pair{"imu_mag", &t.mag_uT}}) {
     if (o.oversize_rows > 0 && std::string(name) == "imu_gyr") continue;
     const hsize_t cols = o.two_column_dataset == name ? 2 : 3;
-    if (out(name)) matrix(file.get(), name, flat(*v, cols), cols, o.gzip);
+    if (out(name)) matrix(file.get(), name, flat(*v, cols), cols, o.gzip, o.short_dataset == name);
   }
   if (out("opt_quat")) {
     std::vector<double> q;
     for (const auto& x : t.opt_quat) q.insert(q.end(), {x.w(), x.x(), x.y(), x.z()});
-    matrix(file.get(), "opt_quat", q, 4, o.gzip);
+    matrix(file.get(), "opt_quat", q, 4, o.gzip, o.short_dataset == "opt_quat");
   }
   if (!out("movement")) return;
   std::vector<int8_t> m(t.movement.begin(), t.movement.end());

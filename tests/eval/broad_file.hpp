@@ -15,6 +15,7 @@ struct WriteOptions {
   std::set<std::string> leave_out;     // dataset or attribute names not to write
   std::string two_column_dataset;      // write this (N,3) dataset as (N,2) instead
   int movement_value_override = -1;    // >= 0: the first movement row holds this value
+  std::string short_dataset;           // write this dataset one row short
   bool gzip = false;                   // chunked and gzip-compressed, as BROAD's own files are
   unsigned long long oversize_rows = 0;  // > 0: imu_gyr declared with this many rows, chunked, none written
 };

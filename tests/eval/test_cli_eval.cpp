@@ -5,6 +5,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <numbers>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -171,6 +175,109 @@ TEST(EvalBroadCli, MemoryIsBoundedByTheLargestTrialNotByAllOfThem) {
     EXPECT_LE(static_cast<double>(r.max_rss_kb), bound) << filters.back() << ": peak " << r.max_rss_kb << " kB";
     std::printf("eval broad %s, 2 x 600000 rows: peak %ld kB, bound %.0f kB\n", filters.back().c_str(), r.max_rss_kb,
                 bound);
+  }
+}
+
+// Bad trials (issue 9): each case is the good synthetic trial (100 Hz,
+// 3000 rows, moving over rows 500-2500, tracking lost in rows 1500-1509)
+// with one thing wrong, alone in a directory. `imulab eval broad` must
+// exit 2 with ONE line on stderr naming the file, the dataset or attribute
+// and the row, and print nothing on stdout (no NaN score).
+struct BadTrial {
+  std::string name;
+  std::function<void(BroadTrial&)> edit;
+  test::WriteOptions write;
+  std::vector<std::string> must_name;
+};
+
+std::string write_alone(const std::string& case_name, const BroadTrial& t, const test::WriteOptions& o) {
+  static const imulab::testing::ScratchDir scratch("imulab_test_cli_eval_bad");
+  std::string dir_name = case_name;
+  std::replace_if(dir_name.begin(), dir_name.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');
+  const auto d = std::filesystem::path(scratch.path()) / dir_name;
+  std::filesystem::create_directories(d);
+  const std::string path = (d / "01_trial.hdf5").string();
+  test::write_broad_file(path, t, o);
+  std::ofstream(d / "trials.json") << R"({"groups": [{"name": "all_trials"}], "trials": {"01_trial": {"groups": ["all_trials"]}}})";
+  return path;
+}
+
+TEST(EvalBroadCli, TheGoodTrialIsScoredAndItsLostTrackingCounted) {
+  const std::string path = write_alone("good", test::synthetic_trial("01_trial"), {});
+  auto r = run_command({imulab_binary(), "eval", "broad", std::filesystem::path(path).parent_path().string(), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.find("null"), std::string::npos) << r.out;  // nlohmann writes a NaN as null
+  for (const auto& f : json::parse(r.out)["filters"]) {
+    EXPECT_EQ(f["trials"][0]["samples"], 2001 - 10) << f["filter"];
+    EXPECT_EQ(f["trials"][0]["reference_lost"], 10) << f["filter"];  // left out of the mean, counted
+  }
+}
+
+TEST(EvalBroadCli, EveryBadTrialIsAOneLineErrorNamingFileDatasetAndRow) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const std::vector<BadTrial> cases{
+      {"NaN in the gyroscope", [&](BroadTrial& t) { t.gyr_rad_s[700].y() = nan; }, {},
+       {"dataset imu_gyr: row 700 column 1 (y) is NaN"}},
+      {"Inf in the accelerometer", [&](BroadTrial& t) { t.acc_mps2[800].z() = -inf; }, {},
+       {"dataset imu_acc: row 800 column 2 (z) is infinite"}},
+      {"NaN in the magnetometer", [&](BroadTrial& t) { t.mag_uT[0].x() = nan; }, {},
+       {"dataset imu_mag: row 0 column 0 (x) is NaN"}},
+      {"a dead magnetometer axis", [](BroadTrial& t) { for (auto& m : t.mag_uT) m.z() = -12.5; }, {},
+       {"dataset imu_mag: column 2 (z) holds -12.5 in all 3000 rows", "dead axis"}},
+      {"a dead gyroscope axis", [](BroadTrial& t) { for (auto& w : t.gyr_rad_s) w.x() = 0.0; }, {},
+       {"dataset imu_gyr: column 0 (x) holds 0 in all 3000 rows"}},
+      // Turning at 6.2 rad/s (355 °/s), written in °/s.
+      {"gyroscope in °/s", [](BroadTrial& t) { for (auto& w : t.gyr_rad_s) w *= 10.0 * 180.0 / std::numbers::pi; }, {},
+       {"dataset imu_gyr: row 501 turns at 353", "look like °/s"}},
+      {"accelerometer in g", [](BroadTrial& t) { for (auto& a : t.acc_mps2) a /= 9.80665; }, {},
+       {"dataset imu_acc: the median |acceleration| is 1 m/s²", "look like g"}},
+      {"magnetometer in gauss", [](BroadTrial& t) { for (auto& m : t.mag_uT) m /= 100.0; }, {},
+       {"dataset imu_mag: the median |field| is 0.4472", "look like gauss"}},
+      {"magnetometer in nT", [](BroadTrial& t) { for (auto& m : t.mag_uT) m *= 1000.0; }, {},
+       {"dataset imu_mag", "look like nT"}},
+      // A clipped gyroscope: 500 °/s flat for 20 rows.
+      {"saturated gyroscope", [](BroadTrial& t) { for (int i = 1000; i < 1020; ++i) t.gyr_rad_s[i].x() = 8.7266; }, {},
+       {"dataset imu_gyr: rows 1000-1019 of column 0 (x) sit at its extreme 8.727", "clipped (saturated)"}},
+      {"saturated accelerometer", [](BroadTrial& t) { for (int i = 2000; i < 2010; ++i) t.acc_mps2[i].z() = -156.9; }, {},
+       {"dataset imu_acc: rows 2000-2009 of column 2 (z) sit at its extreme -156.9"}},
+      {"opt_quat NaN in one component", [&](BroadTrial& t) { t.opt_quat[900].x() = nan; }, {},
+       {"dataset opt_quat: row 900 is NaN in only some components"}},
+      {"opt_quat not a unit quaternion", [](BroadTrial& t) { t.opt_quat[950].coeffs() *= 2.0; }, {},
+       {"dataset opt_quat: row 950 has norm 2"}},
+      {"opt_quat infinite", [&](BroadTrial& t) { t.opt_quat[960].w() = inf; }, {}, {"dataset opt_quat: row 960 is infinite"}},
+      {"sampling rate missing", [](BroadTrial&) {}, {.leave_out = {"sampling_rate"}}, {"no root attribute sampling_rate"}},
+      {"sampling rate zero", [](BroadTrial& t) { t.sampling_rate_hz = 0.0; }, {}, {"attribute sampling_rate: 0"}},
+      {"sampling rate a period", [](BroadTrial& t) { t.sampling_rate_hz = 0.01; }, {},
+       {"attribute sampling_rate: 0.01 Hz, outside 1-1e+05 Hz"}},
+      {"sampling rate absurd", [](BroadTrial& t) { t.sampling_rate_hz = 1e7; }, {}, {"attribute sampling_rate: 1e+07 Hz"}},
+      {"too short for the metric", [](BroadTrial& t) {
+         std::fill(t.movement.begin(), t.movement.end(), 0);
+         std::fill(t.movement.begin() + 600, t.movement.begin() + 650, 1);
+       }, {}, {"dataset movement: 50 rows with movement TRUE and a reference (0.5 s), fewer than the 1 s"}},
+      {"no movement at all", [](BroadTrial& t) { std::fill(t.movement.begin(), t.movement.end(), 0); }, {},
+       {"dataset movement: 0 rows with movement TRUE"}},
+      {"too short a start", [](BroadTrial& t) { std::fill(t.movement.begin() + 40, t.movement.begin() + 500, 1); }, {},
+       {"dataset movement: the first row with movement TRUE is row 40 (0.4 s), less than the 1 s"}},
+      {"one row", [](BroadTrial& t) {
+         t.gyr_rad_s.resize(1), t.acc_mps2.resize(1), t.mag_uT.resize(1), t.opt_quat.resize(1), t.movement.resize(1);
+       }, {}, {"dataset imu_gyr: 1 row(s): too short for any filter"}},
+      {"rows mismatched", [](BroadTrial&) {}, {.short_dataset = "imu_mag"}, {"dataset imu_mag: 2999 rows, imu_gyr has 3000"}},
+      {"opt_quat rows mismatched", [](BroadTrial&) {}, {.short_dataset = "opt_quat"},
+       {"dataset opt_quat: 2999 rows, imu_gyr has 3000"}},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    BroadTrial t = test::synthetic_trial("01_trial");
+    c.edit(t);
+    const std::string path = write_alone(c.name, t, c.write);
+    auto r = run_command({imulab_binary(), "eval", "broad", std::filesystem::path(path).parent_path().string(),
+                          "--filter", "vqf", "--json"});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;  // one line
+    EXPECT_NE(r.err.find(path), std::string::npos) << r.err;
+    for (const auto& s : c.must_name) EXPECT_NE(r.err.find(s), std::string::npos) << "'" << s << "' not in: " << r.err;
+    EXPECT_EQ(r.out, "");
   }
 }
 
