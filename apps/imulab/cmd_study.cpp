@@ -192,6 +192,7 @@ void add_study_command(CLI::App& app, int& exit_code) {
       "again with the same --out: every complete recording is kept, only the rest is recorded. --from DIR re-analyses the\n"
       "recordings in DIR/recordings (or DIR) without acquiring: the same numbers as the live run.\n"
       "--quick takes seconds; the default study about a minute (4 h of virtual time in the Allan run).\n"
+      "Memory: at most 24 MiB + 1.5 x the size of the largest recording analysed (the default study: ~60 MB).\n"
       "Guided mode: on hardware (--bus /dev/i2c-N), and on the emulator with --guided, each experiment is cut into\n"
       "steps a person does: a prompt on stderr says what (the pose: roll, pitch, heading; which axis to turn, which\n"
       "way, how fast, how long to hold), Enter on stdin starts the step, and its hold is timed from when the rig\n"

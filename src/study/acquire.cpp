@@ -98,12 +98,31 @@ Status acquire_emulated(const std::string& path, const std::string& experiment, 
   return {};
 }
 
-Result<Loaded> load_recording(const std::string& path) {
-  IMULAB_TRY_ASSIGN(auto reader, record::RecordingReader::open(path));
-  Loaded out;
-  out.path = path;
-  out.header = reader.header();
-  out.complete = reader.recovery().complete();
+StudySample StudySample::from(const record::SampleRecord& r) {
+  StudySample s;
+  s.t = r.sample.t;
+  s.value = r.sample.value;
+  s.temperature_c = r.temperature_c.value_or(std::nan(""));
+  s.flags = r.sample.flags;
+  s.sensor = r.sensor;
+  return s;
+}
+
+record::SampleRecord StudySample::record() const {
+  record::SampleRecord r;
+  r.sensor = sensor;
+  r.sample.t = t;
+  r.sample.value = value;
+  r.sample.flags = flags;
+  if (!std::isnan(temperature_c)) r.temperature_c = temperature_c;
+  return r;
+}
+
+namespace {
+
+// The header's study fields into `out` (experiment, plan, acquisition, emulator).
+Status read_study_header(Loaded& out) {
+  const std::string& path = out.path;
   const auto extra = [&](const char* key) -> const std::string* {
     for (const auto& [k, v] : out.header.extra)
       if (k == key) return &v;
@@ -129,15 +148,40 @@ Result<Loaded> load_recording(const std::string& path) {
   if (out.emulated && !out.header.scenario_toml.empty()) {
     IMULAB_TRY_ASSIGN(out.config, sim::parse_stick_config(out.header.scenario_toml, path + " (emulator scenario)"));
   }
-  out.samples = reader.samples();
+  return {};
+}
+
+}  // namespace
+
+Result<Loaded> load_recording(const std::string& path) {
+  Loaded out;
+  out.path = path;
+  // A record takes at least 46 bytes in the file (FORMAT.md "Sample record"):
+  // reserving file size / 46 samples bounds the count from above, so the
+  // vector never grows by copying (which would hold the old and the new
+  // array at once); the pages beyond the samples read are never touched.
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (!ec) out.samples.reserve(static_cast<size_t>(size / 46 + 1));
+  IMULAB_TRY_ASSIGN(auto reader, record::RecordingReader::scan(path, [&](const record::SampleRecord& s) {
+                      out.samples.push_back(StudySample::from(s));
+                    }));
+  out.header = reader.header();
+  out.complete = reader.recovery().complete();
+  IMULAB_TRY(read_study_header(out));
   return out;
 }
 
 bool recording_complete(const std::string& path, const std::string& experiment) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return false;
-  auto loaded = load_recording(path);
-  return loaded.ok() && loaded->complete && loaded->experiment == experiment;
+  // Only the header and the blocks' checks are needed: the samples are not kept.
+  auto reader = record::RecordingReader::scan(path, [](const record::SampleRecord&) {});
+  if (!reader || !reader->recovery().complete()) return false;
+  Loaded l;
+  l.path = path;
+  l.header = reader->header();
+  return read_study_header(l).ok() && l.experiment == experiment;
 }
 
 }  // namespace imulab::study

@@ -6,6 +6,7 @@
 // resumed one and `--from` analyse the very same samples.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -38,12 +39,31 @@ Status acquire_emulated(const std::string& path, const std::string& experiment, 
                         const sim::StickConfig& config, const AcquireSpec& spec, const ProgressFn& progress,
                         const std::string& identity = "");
 
+// One sample as the analyses keep it: what they read of a record (sensor,
+// time, SI value, flags, die temperature), 48 bytes where a
+// record::SampleRecord takes 144 (its raw counts, health counters and
+// sequence number are not used by any analysis). A recording is held in
+// these, so a study's memory is about its file's size, not 3× that
+// (README "Memory").
+struct StudySample {
+  Nanos t{0};
+  Vec3 value = Vec3::Zero();       // SI, as recorded (NaN only on an overflowed axis)
+  double temperature_c = std::nan("");  // the gyroscope's die temperature; NaN: none (the file's is finite)
+  uint32_t flags = 0;              // devices::SampleFlag
+  record::SensorId sensor = record::SensorId::Accel;
+
+  bool saturated() const { return (flags & (devices::kSaturatedX | devices::kSaturatedY | devices::kSaturatedZ)) != 0; }
+  static StudySample from(const record::SampleRecord& r);
+  // Back to the record the processing takes (raw counts and counters zero).
+  record::SampleRecord record() const;
+};
+
 // A study recording read back.
 struct Loaded {
   std::string path;
   std::string experiment;
   record::Header header;
-  std::vector<record::SampleRecord> samples;
+  std::vector<StudySample> samples;  // every sample of every valid block, in file order
   Plan plan;
   AcquireSpec spec;
   bool emulated = false;
@@ -52,7 +72,8 @@ struct Loaded {
 };
 
 // Errors: not a recording, not a study recording (no plan in its header),
-// a damaged plan. A cut recording loads with complete = false.
+// a damaged plan. A cut recording loads with complete = false. The file is
+// streamed (record::RecordingReader::scan): only `samples` stays in memory.
 Result<Loaded> load_recording(const std::string& path);
 
 // True when `path` is a complete recording of `experiment` (resume skips it).

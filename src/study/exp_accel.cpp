@@ -38,9 +38,9 @@ Result<std::vector<Reading>> tilt_readings(const Loaded& rec, estimation::AngleR
   o.range = range;
   if (cal) o.calibration.accel = cal;
   std::vector<Reading> out;
-  IMULAB_TRY(feed(rec.samples, o, [&](const record::SampleRecord& s, const processing::Estimate& e) {
+  IMULAB_TRY(feed(rec.samples, o, [&](const StudySample& s, const processing::Estimate& e) {
                if (s.sensor == SensorId::Accel && e.tilt_x_deg && e.tilt_y_deg)
-                 out.push_back({to_seconds(s.sample.t), *e.tilt_x_deg, *e.tilt_y_deg});
+                 out.push_back({to_seconds(s.t), *e.tilt_x_deg, *e.tilt_y_deg});
              }));
   return out;
 }

@@ -22,10 +22,10 @@ using record::SensorId;
 
 json vec(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 
-std::vector<const record::SampleRecord*> in_window(const Loaded& rec, SensorId s, Nanos from, Nanos to) {
-  std::vector<const record::SampleRecord*> out;
+std::vector<const StudySample*> in_window(const Loaded& rec, SensorId s, Nanos from, Nanos to) {
+  std::vector<const StudySample*> out;
   for (const auto& x : rec.samples)
-    if (x.sensor == s && x.sample.t >= from && x.sample.t <= to) out.push_back(&x);
+    if (x.sensor == s && x.t >= from && x.t <= to) out.push_back(&x);
   return out;
 }
 
@@ -69,7 +69,7 @@ Result<Analysis> analyse_calibration(const Loaded& rec, Context& ctx) {
     Vec3 sum = Vec3::Zero();
     size_t n = 0;
     for (const auto* s : in_window(rec, SensorId::Accel, six[c]->start + from_seconds(0.5), six[c]->end)) {
-      sum += s->sample.value;
+      sum += s->value;
       ++n;
     }
     if (n == 0) return make_error(ErrorKind::InvalidArgument, "calibration: no accelerometer readings in " + six[c]->name);
@@ -140,7 +140,7 @@ Result<Analysis> analyse_calibration(const Loaded& rec, Context& ctx) {
   // ---- accelerometer: 12-parameter fit on the rig's known poses ----
   std::vector<calib::AccelSample> accel;
   for (const auto& s : rec.samples)
-    if (s.sensor == SensorId::Accel) accel.push_back({to_seconds(s.sample.t), s.sample.value});
+    if (s.sensor == SensorId::Accel) accel.push_back({to_seconds(s.t), s.value});
   std::vector<calib::ReferenceWindow> windows;
   const double g_site = sim::normal_gravity_mps2(rec.config.site.latitude_deg, rec.config.site.height_m);
   for (const auto* w : rec.plan.in_phase("poses")) {
@@ -194,10 +194,10 @@ Result<Analysis> analyse_calibration(const Loaded& rec, Context& ctx) {
   if (level.empty() || tumble.empty()) return make_error(ErrorKind::InvalidArgument, "calibration: no magnetometer turn").with_device(rec.path);
   std::vector<Vec3> level_uT, tumble_uT, level_gauss;
   for (const auto* s : in_window(rec, SensorId::Mag, level[0]->start, level[0]->end)) {
-    level_uT.push_back(s->sample.value);
-    level_gauss.push_back(s->sample.value / 100.0);  // 1 G = 100 µT
+    level_uT.push_back(s->value);
+    level_gauss.push_back(s->value / 100.0);  // 1 G = 100 µT
   }
-  for (const auto* s : in_window(rec, SensorId::Mag, tumble[0]->start, tumble[0]->end)) tumble_uT.push_back(s->sample.value);
+  for (const auto* s : in_window(rec, SensorId::Mag, tumble[0]->start, tumble[0]->end)) tumble_uT.push_back(s->value);
   IMULAB_TRY_ASSIGN(const auto mm, calib::thesis_min_max(level_gauss));
   IMULAB_TRY_ASSIGN(const auto iron, estimation::thesis_iron_correction(mm.alpha * 100.0, mm.beta * 100.0, mm.sigma));
   calib::MagSection thesis_section;
@@ -275,7 +275,7 @@ Result<Analysis> analyse_calibration(const Loaded& rec, Context& ctx) {
   if (rest.empty()) return make_error(ErrorKind::InvalidArgument, "calibration: no gyroscope rest").with_device(rec.path);
   std::array<std::vector<double>, 3> rate_dps;
   for (const auto* s : in_window(rec, SensorId::Gyro, rest[0]->start + from_seconds(1.0), rest[0]->end))
-    for (int a = 0; a < 3; ++a) rate_dps[a].push_back(units::rad_to_deg(s->sample.value[a]));
+    for (int a = 0; a < 3; ++a) rate_dps[a].push_back(units::rad_to_deg(s->value[a]));
   {
     report::Table t;
     t.id = "gyro_bias";

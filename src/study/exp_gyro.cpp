@@ -67,7 +67,7 @@ Result<Analysis> analyse_gyro(const Loaded& rec, Context&) {
   Analysis out;
   out.section.id = "gyro";
   out.section.title = "5. Gyroscope range, dead zone and drift (Table 12, Figures 25–29)";
-  std::vector<const record::SampleRecord*> gyro;
+  std::vector<const StudySample*> gyro;
   for (const auto& s : rec.samples)
     if (s.sensor == SensorId::Gyro) gyro.push_back(&s);
   const auto rest = rec.plan.in_phase("rest");
@@ -76,8 +76,8 @@ Result<Analysis> analyse_gyro(const Loaded& rec, Context&) {
   // ---- rest: bias and white noise per axis ----
   std::array<std::vector<double>, 3> rest_dps;
   for (const auto* s : gyro)
-    if (s->sample.t >= rest[0]->start + from_seconds(1.0) && s->sample.t <= rest[0]->end)
-      for (int a = 0; a < 3; ++a) rest_dps[a].push_back(units::rad_to_deg(s->sample.value[a]));
+    if (s->t >= rest[0]->start + from_seconds(1.0) && s->t <= rest[0]->end)
+      for (int a = 0; a < 3; ++a) rest_dps[a].push_back(units::rad_to_deg(s->value[a]));
   std::array<stats::Summary, 3> rest_sum;
   for (int a = 0; a < 3; ++a) {
     IMULAB_TRY_ASSIGN(rest_sum[a], stats::summarise(rest_dps[a]));
@@ -99,10 +99,10 @@ Result<Analysis> analyse_gyro(const Loaded& rec, Context&) {
       double sum = 0;
       size_t n = 0, sat = 0;
       for (const auto* s : gyro)
-        if (s->sample.t >= w->start + from_seconds(0.2) && s->sample.t <= w->end - from_seconds(0.1)) {
-          sum += units::rad_to_deg(s->sample.value.z()) - rest_sum[2].mean;
+        if (s->t >= w->start + from_seconds(0.2) && s->t <= w->end - from_seconds(0.1)) {
+          sum += units::rad_to_deg(s->value.z()) - rest_sum[2].mean;
           ++n;
-          if (s->sample.saturated()) ++sat;
+          if (s->saturated()) ++sat;
         }
       if (n == 0) continue;
       const double mean = sum / n;
@@ -157,17 +157,17 @@ Result<Analysis> analyse_gyro(const Loaded& rec, Context&) {
   for (const auto* w : rec.plan.in_phase("rep")) {
     const int ax = axis_index(w->ref.at("axis").get<std::string>()[0]);
     const Nanos hold_start(w->ref.at("hold_start_ns").get<int64_t>());
-    std::vector<record::SampleRecord> part;
+    std::vector<StudySample> part;
     for (const auto& s : rec.samples)
-      if (s.sample.t >= w->start && s.sample.t <= w->end) part.push_back(s);
+      if (s.t >= w->start && s.t <= w->end) part.push_back(s);
     RepFit r{w, {}, {}, {}, {}, {}};
     for (int rounding = 0; rounding < 2; ++rounding) {
       processing::Options o = thesis_options(rec);  // a fresh start: the first 200 periods are the bias
       o.gyro_rounding = rounding ? estimation::GyroRounding::ThesisNearestDegree : estimation::GyroRounding::None;
       std::vector<double> tt, aa;
-      IMULAB_TRY(feed(part, o, [&](const record::SampleRecord& s, const processing::Estimate& e) {
-                   if (s.sensor == SensorId::Gyro && s.sample.t >= hold_start && e.gyro_angle_deg) {
-                     tt.push_back(to_seconds(s.sample.t - hold_start));
+      IMULAB_TRY(feed(part, o, [&](const StudySample& s, const processing::Estimate& e) {
+                   if (s.sensor == SensorId::Gyro && s.t >= hold_start && e.gyro_angle_deg) {
+                     tt.push_back(to_seconds(s.t - hold_start));
                      aa.push_back((*e.gyro_angle_deg)[ax]);
                    }
                  }));

@@ -35,8 +35,8 @@ struct Heading {
 Result<std::vector<Heading>> headings(const Loaded& rec, processing::Options o) {
   o.range = estimation::AngleRange::ZeroTo360;
   std::vector<Heading> out;
-  IMULAB_TRY(feed(rec.samples, o, [&](const record::SampleRecord& s, const processing::Estimate& e) {
-               if (s.sensor == SensorId::Mag && e.heading_deg) out.push_back({to_seconds(s.sample.t), *e.heading_deg});
+  IMULAB_TRY(feed(rec.samples, o, [&](const StudySample& s, const processing::Estimate& e) {
+               if (s.sensor == SensorId::Mag && e.heading_deg) out.push_back({to_seconds(s.t), *e.heading_deg});
              }));
   return out;
 }
@@ -141,8 +141,8 @@ Result<Analysis> analyse_mag(const Loaded& rec, Context& ctx) {
   {
     size_t n = 0;
     for (const auto& s : rec.samples)
-      if (s.sensor == SensorId::Mag && s.sample.t >= steps.front()->start) {
-        const Vec3 c = ctx.ours.mag ? ctx.ours.mag->apply(s.sample.value) : s.sample.value;
+      if (s.sensor == SensorId::Mag && s.t >= steps.front()->start) {
+        const Vec3 c = ctx.ours.mag ? ctx.ours.mag->apply(s.value) : s.value;
         h_uT += std::hypot(c.x(), c.y());
         ++n;
       }

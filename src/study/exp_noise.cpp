@@ -67,8 +67,8 @@ Result<Analysis> analyse_allan(const Loaded& rec, Context& ctx) {
   for (SensorId sensor : {SensorId::Gyro, SensorId::Accel}) {
     std::array<std::vector<double>, 3> axis;
     for (const auto& s : rec.samples)
-      if (s.sensor == sensor && s.sample.t >= st[0]->start && s.sample.t <= st[0]->end)
-        for (int a = 0; a < 3; ++a) axis[a].push_back(s.sample.value[a]);
+      if (s.sensor == sensor && s.t >= st[0]->start && s.t <= st[0]->end)
+        for (int a = 0; a < 3; ++a) axis[a].push_back(s.value[a]);
     const bool gyro = sensor == SensorId::Gyro;
     const double tau0 = 0.1;
     const double unit = gyro ? units::rad_to_deg(1.0) : 1.0;  // shown in °/s for the gyroscope
@@ -226,8 +226,8 @@ Result<Analysis> analyse_fusion(const Loaded& rec, Context& ctx) {
   {
     size_t n = 0;
     for (const auto& x : rec.samples)
-      if (x.sensor == SensorId::Gyro && x.sample.t >= from_seconds(1.0) && x.sample.t <= from_seconds(12.0)) {
-        gyro_bias += x.sample.value;
+      if (x.sensor == SensorId::Gyro && x.t >= from_seconds(1.0) && x.t <= from_seconds(12.0)) {
+        gyro_bias += x.value;
         ++n;
       }
     if (n > 0) gyro_bias /= static_cast<double>(n);
@@ -249,16 +249,16 @@ Result<Analysis> analyse_fusion(const Loaded& rec, Context& ctx) {
     double sq = 0, mx = 0, sqt = 0, mxt = 0, sqh = 0, mxh = 0;
     size_t n = 0, k = 0;
     report::Series s{name, {}, {}, {}, {}, report::SeriesStyle::Line};
-    IMULAB_TRY(feed(rec.samples, options, [&](const record::SampleRecord& x, const processing::Estimate& est) {
+    IMULAB_TRY(feed(rec.samples, options, [&](const StudySample& x, const processing::Estimate& est) {
       if (x.sensor != SensorId::Gyro || !est.fused) return;
       fusion::Estimate e = *est.fused;
       // The filters' north is the field's (magnetic); the rig's is true north:
       // heading_true = heading_magnetic + declination (east positive), a turn
       // about up by −declination.
       e.earth_from_sensor = (to_true_north * e.earth_from_sensor).normalized();
-      const double ts = to_seconds(x.sample.t);
+      const double ts = to_seconds(x.t);
       if (ts < 15.0) return;
-      const Quat truth = motion->at(x.sample.t).orientation;
+      const Quat truth = motion->at(x.t).orientation;
       const double total = angle_between_deg(e.earth_from_sensor, truth);
       const Vec3 up_e = e.earth_from_sensor.conjugate() * Vec3::UnitZ();
       const Vec3 up_t = truth.conjugate() * Vec3::UnitZ();

@@ -39,11 +39,10 @@ const Experiment* find_experiment(const std::string& name) {
   return nullptr;
 }
 
-Status feed(const std::vector<record::SampleRecord>& samples,
-                                         const processing::Options& options, const SampleFn& on) {
+Status feed(const std::vector<StudySample>& samples, const processing::Options& options, const SampleFn& on) {
   IMULAB_TRY_ASSIGN(auto p, processing::Processor::create(options));
   for (const auto& s : samples) {
-    if (!p.feed(s).ok()) continue;
+    if (!p.feed(s.record()).ok()) continue;
     if (on) on(s, p.estimate());
   }
   return {};

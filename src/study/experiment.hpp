@@ -51,9 +51,8 @@ const Experiment* find_experiment(const std::string& name);
 // Feeds every sample of the recording, in order, to a Processor built from
 // `options` and calls `on` after each (with the estimate after it). A
 // sample the processor refuses is skipped (counted in the processor).
-using SampleFn = std::function<void(const record::SampleRecord&, const processing::Estimate&)>;
-Status feed(const std::vector<record::SampleRecord>& samples,
-                                         const processing::Options& options, const SampleFn& on);
+using SampleFn = std::function<void(const StudySample&, const processing::Estimate&)>;
+Status feed(const std::vector<StudySample>& samples, const processing::Options& options, const SampleFn& on);
 
 // The options of the thesis's processing for this recording: its gyro
 // period (the loop's 0.1 s, or the chip's period), WMM declination at the

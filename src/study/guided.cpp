@@ -243,7 +243,8 @@ fs::path step_mark(const fs::path& dir, size_t index) { return dir / fmt::format
 std::optional<json> complete_step(const fs::path& dir, size_t index) {
   std::error_code ec;
   if (!fs::exists(step_mark(dir, index), ec)) return std::nullopt;
-  auto reader = record::RecordingReader::open(step_recording(dir, index).string());
+  // Streamed, no sample kept: only the blocks' checks and the end block are needed.
+  auto reader = record::RecordingReader::scan(step_recording(dir, index).string(), [](const record::SampleRecord&) {});
   if (!reader || !reader->recovery().complete()) return std::nullopt;
   try {
     std::ifstream f(step_mark(dir, index));
@@ -581,22 +582,26 @@ class StepRunner {
 Status join_steps(const fs::path& out, const Experiment& e, const std::vector<GuidedStep>& steps) {
   const fs::path dir = steps_dir(out, e.name);
   Plan plan;
-  std::vector<record::SampleRecord> samples;
   std::optional<record::Header> header;
+  // Two passes over the step files, streamed (record::RecordingReader::scan),
+  // so that joining holds no samples (an Allan step is hours of them): the
+  // first finds each step's shift and the plan the header carries, the
+  // second appends every sample, shifted, to the joined recording.
+  std::vector<Nanos> deltas;
+  std::optional<Nanos> last_t;  // the last sample so far, shifted
   for (const auto& st : steps) {
     auto mark = complete_step(dir, st.index);
     if (!mark) return make_error(ErrorKind::InvalidArgument, "a step is missing").with_device(step_mark(dir, st.index).string());
-    IMULAB_TRY_ASSIGN(auto reader, record::RecordingReader::open(step_recording(dir, st.index).string()));
+    std::optional<Nanos> step_last;
+    IMULAB_TRY_ASSIGN(auto reader, record::RecordingReader::scan(step_recording(dir, st.index).string(),
+                                                                 [&](const record::SampleRecord& s) { step_last = s.sample.t; }));
     if (!header) header = reader.header();
     // A later step earlier in time (the board's clock restarted): moved after the previous one.
     Nanos delta{0};
     const Nanos first((*mark)["first_ns"].get<int64_t>());
-    const Nanos last_before = samples.empty() ? Nanos::min() : samples.back().sample.t;
-    if (!samples.empty() && first <= last_before) delta = last_before - first + Nanos(1'000'000'000);
-    for (auto s : reader.samples()) {
-      s.sample.t += delta;
-      samples.push_back(s);
-    }
+    if (last_t && first <= *last_t) delta = *last_t - first + Nanos(1'000'000'000);
+    deltas.push_back(delta);
+    if (step_last) last_t = *step_last + delta;
     for (const auto& k : (*mark)["keys"]) {
       const Nanos t = Nanos(k[0].get<int64_t>()) + delta;
       Quat q(k[1].get<double>(), k[2].get<double>(), k[3].get<double>(), k[4].get<double>());
@@ -613,7 +618,7 @@ Status join_steps(const fs::path& out, const Experiment& e, const std::vector<Gu
     }
   }
   if (!header || plan.keys.empty()) return make_error(ErrorKind::InvalidArgument, "no steps to join").with_device(dir.string());
-  plan.duration = samples.empty() ? plan.keys.back().t : std::max(plan.keys.back().t, samples.back().sample.t);
+  plan.duration = last_t ? std::max(plan.keys.back().t, *last_t) : plan.keys.back().t;
   record::Header h = *header;
   std::vector<std::pair<std::string, std::string>> extra;
   for (const auto& kv : h.extra)
@@ -628,7 +633,17 @@ Status join_steps(const fs::path& out, const Experiment& e, const std::vector<Gu
   wo.max_samples_per_block = 4096;
   wo.max_block_span = Nanos(20'000'000'000);
   IMULAB_TRY_ASSIGN(auto writer, record::RecordingWriter::create(path.string(), h, wo));
-  for (const auto& s : samples) IMULAB_TRY(writer->append(s));
+  for (size_t i = 0; i < steps.size(); ++i) {
+    Status appended;
+    IMULAB_TRY(record::RecordingReader::scan(step_recording(dir, steps[i].index).string(),
+                                             [&](const record::SampleRecord& s) {
+                                               if (!appended.ok()) return;
+                                               record::SampleRecord shifted = s;
+                                               shifted.sample.t += deltas[i];
+                                               appended = writer->append(shifted);
+                                             }));
+    IMULAB_TRY(appended);
+  }
   return writer->close();
 }
 
@@ -654,7 +669,8 @@ Status check_identity(const fs::path& out, const std::string& identity) {
   for (const auto& entry : fs::recursive_directory_iterator(rec, ec)) {
     const fs::path& p = entry.path();
     if (p.extension() == ".imrec") {
-      auto reader = record::RecordingReader::open(p.string());
+      // Only the header is needed: streamed, no sample kept.
+      auto reader = record::RecordingReader::scan(p.string(), [](const record::SampleRecord&) {});
       if (!reader) continue;  // a file cut before its header: redone
       const auto id = header_extra(reader->header(), kIdentityKey);
       if (id && *id != identity) return refuse(p, *id);

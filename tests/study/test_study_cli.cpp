@@ -115,7 +115,7 @@ TEST(StudyCli, ACalibrationFileReplacesTheStudysOwnInTheLaterExperiments) {
 TEST(StudyCli, HelpTeaches) {
   const auto r = run_command({imulab_binary(), "study", "--help"});
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* s : {"--quick", "--from", "--seed", "results.json", "report.html", "accel_accuracy", "resume", "Examples"})
+  for (const char* s : {"--quick", "--from", "--seed", "results.json", "report.html", "accel_accuracy", "resume", "Examples", "Memory: at most"})
     EXPECT_NE(r.out.find(s), std::string::npos) << s;
 }
 
@@ -133,5 +133,57 @@ TEST(StudyCli, BadInputIsOneLine) {
     EXPECT_EQ(split_lines(r.err).size(), 1u) << r.err;
     EXPECT_EQ(r.err.rfind("imulab study: ", 0), 0u) << r.err;
   }
+  fs::remove_all(out);
+}
+
+TEST(StudyCli, MemoryIsBoundedByTheLargestRecording) {
+  // The stated bound (src/study/README.md "Memory", --help): peak resident
+  // memory at most 24 MiB + 1.5 × the size of the largest recording
+  // analysed, acquiring or --from. The default study's Allan recording is
+  // 4 h of samples (~23 MB, ~430 000 samples): a bound of ~60 MB. Holding it
+  // as record::SampleRecord (144 bytes a sample) beside the file took 143 MB
+  // acquiring and 107 MB for --from --only allan.
+  const fs::path out = temp_dir("memory");
+  const fs::path again = temp_dir("memory-from");
+  const auto bound_kb = [&] {
+    uintmax_t largest = 0;
+    for (const auto& f : fs::directory_iterator(out / "recordings"))
+      if (f.is_regular_file()) largest = std::max(largest, f.file_size());
+    return std::make_pair(24.0 * 1024.0 + 1.5 * static_cast<double>(largest) / 1024.0, largest);
+  };
+  const auto study = run_command({imulab_binary(), "study", "--out", out.string(), "--seed", "3"});
+  ASSERT_EQ(study.exit_code, 0) << study.err;
+  const auto [bound, largest] = bound_kb();
+  EXPECT_GT(largest, 20'000'000u);  // large enough that holding it whole (×3 and the file) exceeds the bound
+  EXPECT_GT(study.max_rss_kb, 0);
+  EXPECT_LE(static_cast<double>(study.max_rss_kb), bound) << "acquiring: peak " << study.max_rss_kb << " kB";
+  for (const std::vector<std::string>& only : {std::vector<std::string>{}, {"--only", "allan"}}) {
+    std::vector<std::string> argv{imulab_binary(), "study", "--from", out.string(), "--out", again.string()};
+    argv.insert(argv.end(), only.begin(), only.end());
+    const auto from = run_command(argv);
+    ASSERT_EQ(from.exit_code, 0) << from.err;
+    EXPECT_LE(static_cast<double>(from.max_rss_kb), bound) << "--from: peak " << from.max_rss_kb << " kB";
+    std::printf("study --from%s: peak %ld kB, bound %.0f kB, largest recording %ju bytes\n",
+                only.empty() ? "" : " --only allan", from.max_rss_kb, bound, static_cast<uintmax_t>(largest));
+  }
+  std::printf("study (default, acquiring): peak %ld kB, bound %.0f kB\n", study.max_rss_kb, bound);
+  // Resumed: every recording is complete and checked (identity, blocks), none is recorded again.
+  const auto resumed = run_command({imulab_binary(), "study", "--out", out.string(), "--seed", "3"});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(resumed.err.find(": recording"), std::string::npos) << resumed.err;
+  EXPECT_LE(static_cast<double>(resumed.max_rss_kb), bound) << "resumed: peak " << resumed.max_rss_kb << " kB";
+  fs::remove_all(out);
+  fs::remove_all(again);
+
+  // The guided study records each step and joins them: the quick Allan step
+  // (25 min warm-up and 30 min still, ~5 MB). Joining by holding the samples
+  // took 61 MB here.
+  const auto guided = run_command({imulab_binary(), "study", "--guided", "--quick", "--only", "allan", "--out", out.string()},
+                                  {}, 0, imulab::testing::StdinInput{"\n\n\n\n", false});
+  ASSERT_EQ(guided.exit_code, 0) << guided.err;
+  const auto [guided_bound, guided_largest] = bound_kb();
+  EXPECT_GT(guided_largest, 4'000'000u);
+  EXPECT_LE(static_cast<double>(guided.max_rss_kb), guided_bound) << "guided: peak " << guided.max_rss_kb << " kB";
+  std::printf("study --guided --quick --only allan: peak %ld kB, bound %.0f kB\n", guided.max_rss_kb, guided_bound);
   fs::remove_all(out);
 }
