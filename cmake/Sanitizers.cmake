@@ -6,6 +6,7 @@
 # manuals, -fsanitize=thread), hence a separate build for it.
 set(IMULAB_SANITIZE "" CACHE STRING "Sanitizers: address,undefined | thread | empty for none")
 set(IMULAB_SANITIZE_LABEL "")
+set(IMULAB_SANITIZER_RUNTIME "")  # the shared runtime to preload before libimulab_preload.so
 if(IMULAB_SANITIZE)
   string(REPLACE ";" "," _imulab_san "${IMULAB_SANITIZE}")
   if(_imulab_san MATCHES "thread" AND _imulab_san MATCHES "address")
@@ -18,8 +19,26 @@ if(IMULAB_SANITIZE)
   endif()
   # -fno-sanitize-recover: an UndefinedBehaviorSanitizer finding fails the
   # test instead of printing a line that nobody reads.
-  add_compile_options(-fsanitize=${_imulab_san} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # -O1 -g1 after the build type's -O2 -g: the optimisation the sanitizers'
+  # manuals recommend (fast enough to run the suite, stacks still exact) and
+  # line tables only, which compile and link markedly faster than full -g.
+  add_compile_options(-fsanitize=${_imulab_san} -fno-omit-frame-pointer -fno-sanitize-recover=all -O1 -g1)
   add_link_options(-fsanitize=${_imulab_san})
+  # The runtime as a shared library (GCC's default; Clang's static one could
+  # not be loaded into an uninstrumented program): `imulab emulate` and the
+  # i2c-tools tests put it first in LD_PRELOAD, before libimulab_preload.so,
+  # since ld.so must load it before libc (src/preload/launcher.cpp).
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    message(FATAL_ERROR "IMULAB_SANITIZE needs GCC (its sanitizer runtimes are shared libraries); Clang is for IMULAB_FUZZ")
+  endif()
+  if(IMULAB_SANITIZE_LABEL STREQUAL "tsan")
+    set(_imulab_runtime libtsan.so)
+  else()
+    set(_imulab_runtime libasan.so)
+  endif()
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${_imulab_runtime}
+                  OUTPUT_VARIABLE IMULAB_SANITIZER_RUNTIME OUTPUT_STRIP_TRAILING_WHITESPACE)
+  get_filename_component(IMULAB_SANITIZER_RUNTIME "${IMULAB_SANITIZER_RUNTIME}" REALPATH)
   message(STATUS "imulab: sanitizers ${_imulab_san}, tests labelled ${IMULAB_SANITIZE_LABEL}")
 endif()
 

@@ -31,9 +31,20 @@ if(IMULAB_SANITIZE_LABEL)
   set_property(DIRECTORY PROPERTY LABELS ${IMULAB_SANITIZE_LABEL})
 endif()
 
-foreach(dir sim probe devices/adxl345 devices/hmc5883l devices/qmc5883l devices/itg3200 preload app
-            estimation calib fusion runtime record replay processing stats eval web report study serve
-            fuzz iio mqtt packaging soak)
+set(test_dirs sim probe devices/adxl345 devices/hmc5883l devices/qmc5883l devices/itg3200 preload app
+              estimation calib fusion runtime record replay processing stats eval web report study serve
+              fuzz iio mqtt packaging soak)
+# ThreadSanitizer checks only code that runs on more than one thread: the
+# acquisition loop and its executor, the recording's writer thread (runtime,
+# record), the WebSocket server and its streams (serve), the MQTT client's
+# network thread (mqtt), the preload library called from several threads
+# of one program (preload), eval's per-trial workers (eval), and whole programs
+# that start them (app, soak). The rest of the suite is single-threaded, and
+# the asan build runs it; leaving it out keeps a tsan build to about half.
+if(IMULAB_SANITIZE_LABEL STREQUAL "tsan")
+  set(test_dirs app preload runtime record eval serve mqtt soak)
+endif()
+foreach(dir ${test_dirs})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

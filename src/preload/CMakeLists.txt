@@ -21,6 +21,7 @@ install(TARGETS imulab_preload LIBRARY DESTINATION lib/imulab)
 # find_preload_library() / run_emulated() for `imulab emulate`.
 add_library(imulab_launcher STATIC launcher.cpp launcher.hpp)
 target_link_libraries(imulab_launcher PUBLIC imulab_core)
-target_compile_definitions(imulab_launcher PRIVATE IMULAB_PRELOAD_BUILD_PATH="$<TARGET_FILE:imulab_preload>")
+target_compile_definitions(imulab_launcher PRIVATE IMULAB_PRELOAD_BUILD_PATH="$<TARGET_FILE:imulab_preload>"
+  IMULAB_SANITIZER_RUNTIME="${IMULAB_SANITIZER_RUNTIME}")  # empty unless sanitized (cmake/Sanitizers.cmake)
 # Whoever links the launcher needs the library it launches.
 add_dependencies(imulab_launcher imulab_preload)

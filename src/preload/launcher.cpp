@@ -87,6 +87,9 @@ int run_emulated(const std::vector<std::string>& command, const std::string& con
     return 127;
   }
   std::string preload = library;
+  // A sanitized build's library needs the sanitizer's runtime loaded before
+  // libc, that is first in LD_PRELOAD (cmake/Sanitizers.cmake).
+  if (const std::string runtime = IMULAB_SANITIZER_RUNTIME; !runtime.empty()) preload = runtime + ":" + preload;
   if (const char* existing = std::getenv("LD_PRELOAD"); existing != nullptr && *existing != '\0')
     preload += std::string(":") + existing;
   if (::setenv("LD_PRELOAD", preload.c_str(), 1) != 0 ||

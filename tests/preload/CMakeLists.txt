@@ -12,7 +12,8 @@ target_link_libraries(preload_launcher_helper PRIVATE imulab_launcher)
 set(preload_paths
   IMULAB_PRELOAD_LIB_PATH="$<TARGET_FILE:imulab_preload>"
   IMULAB_PRELOAD_PROBE_PATH="$<TARGET_FILE:preload_probe>"
-  IMULAB_LAUNCHER_HELPER_PATH="$<TARGET_FILE:preload_launcher_helper>")
+  IMULAB_LAUNCHER_HELPER_PATH="$<TARGET_FILE:preload_launcher_helper>"
+  IMULAB_SANITIZER_RUNTIME="${IMULAB_SANITIZER_RUNTIME}")
 
 # Unmodified i2c-tools and the Linux backend under the preload.
 imulab_add_test(test_preload SOURCES test_preload_tools.cpp LIBS imulab_core LABELS e2e)

@@ -71,7 +71,9 @@ TEST(Launcher, RunSetsThePreloadFirstAndTheConfig) {
       {kHelper, "run", "seed = 7", "--", "/bin/sh", "-c", "printf '%s|%s' \"$LD_PRELOAD\" \"$IMULAB_EMULATE_CONFIG\""},
       {{"IMULAB_PRELOAD_LIB", ""}, {"LD_PRELOAD", "libalready-there.so"}});
   ASSERT_EQ(r.exit_code, 0) << r.describe();
-  EXPECT_EQ(r.out, fs::canonical(kLibrary).string() + ":libalready-there.so|seed = 7");
+  const std::string runtime = IMULAB_SANITIZER_RUNTIME;  // a sanitized build's runtime comes first
+  EXPECT_EQ(r.out, (runtime.empty() ? "" : runtime + ":") + fs::canonical(kLibrary).string() +
+                       ":libalready-there.so|seed = 7");
 }
 
 TEST(Launcher, RunGivesTheCommandTheEmulatedStick) {

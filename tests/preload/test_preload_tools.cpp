@@ -51,7 +51,8 @@ std::string tool(const std::string& name) {
 
 ChildResult run_emulated(const std::vector<std::string>& argv, const std::string& config = "",
                          std::map<std::string, std::string> env = {}) {
-  env["LD_PRELOAD"] = kLibrary;
+  const std::string runtime = IMULAB_SANITIZER_RUNTIME;  // a sanitized build's, first (launcher.cpp)
+  env["LD_PRELOAD"] = runtime.empty() ? kLibrary : runtime + ":" + kLibrary;
   env["IMULAB_EMULATE_CONFIG"] = config;
   return run_child(argv, env);
 }
