@@ -31,7 +31,7 @@ if(IMULAB_SANITIZE_LABEL)
   set_property(DIRECTORY PROPERTY LABELS ${IMULAB_SANITIZE_LABEL})
 endif()
 
-set(test_dirs sim probe devices/adxl345 devices/hmc5883l devices/qmc5883l devices/itg3200 preload app
+set(test_dirs core sim probe devices/adxl345 devices/hmc5883l devices/qmc5883l devices/itg3200 preload app
               estimation calib fusion runtime record replay processing stats eval web report study serve
               fuzz iio mqtt packaging soak)
 # ThreadSanitizer checks only code that runs on more than one thread: the

@@ -73,10 +73,7 @@ Result<calib::CsvData> load_csv(const Options& o, bool magnetic) {
     return usage("--unit " + o.unit + " is not a unit of the " + (magnetic ? "magnetometer" : "accelerometer"));
   c.gain = o.gain;
   if (!o.columns.empty()) {
-    std::array<int, 3> cols{};
-    if (std::sscanf(o.columns.c_str(), "%d,%d,%d", &cols[0], &cols[1], &cols[2]) != 3)
-      return usage("--columns '" + o.columns + "' must be X,Y,Z column numbers");
-    c.columns = cols;
+    IMULAB_TRY_ASSIGN(c.columns, calib::parse_csv_columns(o.columns));
   }
   if (!o.time_column.empty()) c.time_column = o.time_column;
   c.sample_rate_hz = o.rate_hz;

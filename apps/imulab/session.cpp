@@ -18,60 +18,15 @@
 #include "record/codec.hpp"
 #include "replay/replay.hpp"
 #include "runtime/acquisition.hpp"
+#include "sim/wmm/wmm.hpp"
 
 namespace imulab::app {
 namespace {
 
 constexpr const char* kDefaultAdapter = "/dev/i2c-1";  // Raspberry Pi header pins 3 (SDA) and 5 (SCL)
 
-Result<std::array<double, 3>> parse_attitude(const std::string& text) {
-  std::array<double, 3> v{};
-  std::istringstream in(text);
-  char comma1 = 0, comma2 = 0;
-  if (!(in >> v[0] >> comma1 >> v[1] >> comma2 >> v[2]) || comma1 != ',' || comma2 != ',' || !(in >> std::ws).eof())
-    return make_error(ErrorKind::InvalidArgument,
-                      "--attitude '" + text + "' must be ROLL,PITCH,HEADING in degrees, e.g. 0,-30,90");
-  if (v[0] < -180 || v[0] > 180 || v[1] < -90 || v[1] > 90 || v[2] < -360 || v[2] > 360)
-    return make_error(ErrorKind::InvalidArgument, "--attitude '" + text +
-                                                      "': roll must be in [-180, 180], pitch in [-90, 90], "
-                                                      "heading in [-360, 360] degrees");
-  return v;
-}
-
-// --turn AXIS,DPS[,START_S]: a turntable under the emulated board.
-struct Turn {
-  char axis = 'z';
-  Vec3 board_axis = Vec3::UnitZ();
-  double rate_dps = 0.0;
-  double start_s = 0.0;
-};
-
-Result<Turn> parse_turn(const std::string& text) {
-  const auto bad = [&text](const std::string& why) {
-    return make_error(ErrorKind::InvalidArgument, "--turn '" + text + "' " + why);
-  };
-  std::istringstream in(text);
-  Turn t;
-  char comma = 0;
-  if (!(in >> t.axis >> comma >> t.rate_dps) || comma != ',')
-    return bad("must be AXIS,DPS[,START_S]: a board axis x, y or z, a rate in °/s, a start time in s, e.g. z,40,12");
-  if (in >> std::ws && !in.eof() && (!(in >> comma >> t.start_s) || comma != ',' || !(in >> std::ws).eof()))
-    return bad("must be AXIS,DPS[,START_S], e.g. z,40,12");
-  t.axis = static_cast<char>(std::tolower(static_cast<unsigned char>(t.axis)));
-  if (t.axis != 'x' && t.axis != 'y' && t.axis != 'z') return bad("names no board axis: use x, y or z");
-  t.board_axis = t.axis == 'x' ? Vec3::UnitX() : t.axis == 'y' ? Vec3::UnitY() : Vec3::UnitZ();
-  // The ITG-3200's full scale is ±2000 °/s (PS §3.1): beyond it the emulated gyro saturates.
-  if (!std::isfinite(t.rate_dps) || std::abs(t.rate_dps) > 2000.0) return bad("rate must be within ±2000 °/s");
-  if (!std::isfinite(t.start_s) || t.start_s < 0.0) return bad("start time must be 0 s or later");
-  return t;
-}
-
-// --wmm LAT,LON[,HEIGHT_M[,YEAR]]: a WGS84 place and a decimal year (default:
-// now, from the system clock) for WMM2025's declination.
-struct WmmSite {
-  double latitude_deg = 0.0, longitude_deg = 0.0, height_m = 0.0, decimal_year = 0.0;
-};
-
+// --wmm's default year: now, from the system clock (sim::parse_wmm_site reads
+// no clock).
 double decimal_year_now() {
   const std::time_t now = std::time(nullptr);
   std::tm utc{};
@@ -81,30 +36,10 @@ double decimal_year_now() {
   return year + (utc.tm_yday + (utc.tm_hour + utc.tm_min / 60.0) / 24.0) / (leap ? 366.0 : 365.0);
 }
 
-Result<WmmSite> parse_wmm_site(const std::string& text) {
-  std::vector<double> v;
-  std::istringstream in(text);
-  for (std::string field; std::getline(in, field, ',');) {
-    double x = 0.0;
-    std::istringstream f(field);
-    if (!(f >> x) || !(f >> std::ws).eof() || !std::isfinite(x)) {
-      v.clear();
-      break;
-    }
-    v.push_back(x);
-  }
-  if (v.size() < 2 || v.size() > 4)
-    return make_error(ErrorKind::InvalidArgument, "--wmm '" + text +
-                                                      "' must be LAT,LON[,HEIGHT_M[,YEAR]] in degrees, metres and a "
-                                                      "decimal year, e.g. 40.41,-1.11,915,2026.0");
-  WmmSite site{v[0], v[1], v.size() > 2 ? v[2] : 0.0, v.size() > 3 ? v[3] : decimal_year_now()};
-  return site;
-}
-
 Result<double> wmm_site_declination(const std::string& text) {
-  IMULAB_TRY_ASSIGN(const WmmSite site, parse_wmm_site(text));
+  IMULAB_TRY_ASSIGN(const sim::WmmSite site, sim::parse_wmm_site(text));
   auto d = estimation::wmm_declination_deg(site.latitude_deg, site.longitude_deg, site.height_m / 1000.0,
-                                           site.decimal_year);
+                                           site.decimal_year.value_or(decimal_year_now()));
   if (!d) return make_error(ErrorKind::InvalidArgument, "--wmm '" + text + "': " + d.error().to_string());
   return d;
 }
@@ -169,14 +104,7 @@ void add_driver_options(CLI::App& cmd, DriverOptions& o) {
 Result<devices::StickConfig> stick_driver_config(const DriverOptions& o) {
   devices::StickConfig c;
   if (!o.accel_offsets.empty()) {
-    std::istringstream in(o.accel_offsets);
-    int x = 0, y = 0, z = 0;
-    char c1 = 0, c2 = 0;
-    if (!(in >> x >> c1 >> y >> c2 >> z) || c1 != ',' || c2 != ',' || !(in >> std::ws).eof() || x < -128 ||
-        x > 127 || y < -128 || y > 127 || z < -128 || z > 127)
-      return make_error(ErrorKind::InvalidArgument, "--accel-offsets '" + o.accel_offsets +
-                                                        "' must be X,Y,Z with each in -128..127 LSB");
-    c.accel.offsets = {static_cast<int8_t>(x), static_cast<int8_t>(y), static_cast<int8_t>(z)};
+    IMULAB_TRY_ASSIGN(c.accel.offsets, devices::adxl345::parse_offsets(o.accel_offsets));
   }
   return c;
 }
@@ -212,10 +140,10 @@ Result<sim::StickConfig> stick_config_from(const BusOptions& o) {
   }
   if (o.seed) c.seed = *o.seed;
   if (!o.attitude.empty()) {
-    IMULAB_TRY_ASSIGN(auto a, parse_attitude(o.attitude));
-    c.roll_deg = a[0];
-    c.pitch_deg = a[1];
-    c.yaw_deg = a[2];
+    IMULAB_TRY_ASSIGN(const sim::Attitude a, sim::parse_attitude(o.attitude));
+    c.roll_deg = a.roll_deg;
+    c.pitch_deg = a.pitch_deg;
+    c.yaw_deg = a.heading_deg;
   }
   if (!o.magnetometer.empty()) {
     IMULAB_TRY_ASSIGN(auto part, sim::parse_magnetometer_choice(o.magnetometer));
@@ -249,7 +177,7 @@ Result<std::unique_ptr<Session>> Session::open(const BusOptions& o) {
     std::ostringstream d;
     d << "the emulated sensor stick (" << (o.realtime ? "real" : "virtual") << " time, seed " << config.seed << ")";
     if (!o.turn.empty()) {
-      IMULAB_TRY_ASSIGN(const Turn turn, parse_turn(o.turn));
+      IMULAB_TRY_ASSIGN(const sim::Turn turn, sim::parse_turn(o.turn));
       s->stick_->physics().set_motion(std::make_shared<sim::ConstantRotation>(
           sim::attitude_from_euler_deg(config.roll_deg, config.pitch_deg, config.yaw_deg), turn.board_axis,
           units::deg_to_rad(turn.rate_dps), from_seconds(turn.start_s)));
@@ -325,8 +253,9 @@ void add_processing_options(CLI::App& cmd, ProcessingOptions& o) {
                                      "Magnetic declination, degrees east positive (Teruel 2016: -0.233)")
                            ->group(group);
   cmd.add_option("--wmm", o.wmm_site,
-                 "Declination from WMM2025 (valid 2025.0-2030.0) at LAT,LON (degrees, WGS84), HEIGHT_M above the "
-                 "ellipsoid (default 0) and decimal YEAR (default now), e.g. 40.41,-1.11,915,2026.0")
+                 "Declination from WMM2025 at LAT,LON (degrees, WGS84; [-90, 90], [-180, 360]), HEIGHT_M above the "
+                 "ellipsoid ([-1000, 850000], default 0) and decimal YEAR (2025.0-2030.0, default now), "
+                 "e.g. 40.41,-1.11,915,2026.0")
       ->type_name("LAT,LON[,HEIGHT_M[,YEAR]]")
       ->check(CLI::Validator(
           [](std::string& text) -> std::string {

@@ -5,8 +5,10 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
+#include "core/number_list.hpp"
 #include "core/units.hpp"
 
 namespace imulab::calib {
@@ -82,6 +84,26 @@ Result<CsvUnit> parse_csv_unit(const std::string& name) {
   if (n == "counts-per-g") return CsvUnit::CountsPerG;
   return make_error(ErrorKind::InvalidArgument, "unknown unit '" + name +
                                                     "' (gauss, uT, counts-per-gauss, g, mps2, counts-per-g)");
+}
+
+Result<std::array<int, 3>> parse_csv_columns(const std::string& text) {
+  const auto bad = [&text](const std::string& why) {
+    return make_error(ErrorKind::InvalidArgument, "--columns '" + text + "' " + why);
+  };
+  const auto f = split_fields(text);
+  std::array<int, 3> cols{};
+  bool ok = f.size() == 3;
+  for (size_t i = 0; ok && i < 3; ++i) {
+    const auto v = parse_integer(f[i]);
+    ok = v && *v >= 1 && *v <= std::numeric_limits<int>::max();
+    if (ok) cols[i] = static_cast<int>(*v);
+  }
+  if (!ok) return bad("must be X,Y,Z column numbers, counted from 1, e.g. 2,3,4");
+  for (size_t i = 0; i < 3; ++i)
+    for (size_t j = i + 1; j < 3; ++j)
+      if (cols[i] == cols[j])
+        return bad("names column " + std::to_string(cols[i]) + " for two axes (" + "xyz"[i] + " and " + "xyz"[j] + ")");
+  return cols;
 }
 
 bool is_magnetic(CsvUnit unit) {

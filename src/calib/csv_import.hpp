@@ -26,6 +26,10 @@ enum class CsvUnit {
 // "gauss" | "uT" | "counts-per-gauss" | "g" | "mps2" | "counts-per-g".
 Result<CsvUnit> parse_csv_unit(const std::string& name);
 bool is_magnetic(CsvUnit unit);
+// `calibrate --columns X,Y,Z`: three different column numbers, counted from
+// 1 (CsvImportOptions::columns), each at most INT_MAX. Errors: one line
+// naming --columns, quoting the text and saying what is wrong.
+Result<std::array<int, 3>> parse_csv_columns(const std::string& text);
 
 struct CsvImportOptions {
   CsvUnit unit = CsvUnit::Microtesla;

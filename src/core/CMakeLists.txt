@@ -1,4 +1,4 @@
-add_library(imulab_core STATIC result.cpp text_file.cpp time.cpp)
+add_library(imulab_core STATIC number_list.cpp result.cpp text_file.cpp time.cpp)
 target_include_directories(imulab_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(imulab_core PUBLIC Eigen3::Eigen)
 

@@ -61,6 +61,32 @@ Result<StickConfig> parse_stick_config(const std::string& toml_text, const std::
 Result<StickConfig> load_stick_config(const std::string& path);
 // "hmc5883l" | "qmc5883l" | "none" (empty optional = no magnetometer).
 Result<std::optional<MagnetometerPart>> parse_magnetometer_choice(const std::string& name);
+// Command-line specs of the emulated stick (imulab's --attitude and --turn).
+// Errors are one line naming the option, quoting the text and saying what is
+// wrong; the ranges are the configuration file's (roll_deg .. heading_deg).
+//
+// --attitude ROLL,PITCH,HEADING in degrees, StickConfig's Z-Y-X angles:
+// roll in [-180, 180], pitch in [-90, 90], heading in [-360, 360].
+struct Attitude {
+  double roll_deg = 0.0, pitch_deg = 0.0, heading_deg = 0.0;
+};
+Result<Attitude> parse_attitude(const std::string& text);
+
+// --turn AXIS,DPS[,START_S]: a turntable under the board (ConstantRotation)
+// about board x, y or z (either case) at DPS °/s, within the ITG-3200's
+// ±2000 °/s full scale (PS-ITG-3200A §3.1: beyond it the emulated gyro
+// clips), from START_S s of the stick's clock (default 0, at most
+// kMaxTurnStart_s so that it fits the clock's int64 nanoseconds).
+inline constexpr double kMaxTurnRate_dps = 2000.0;
+inline constexpr double kMaxTurnStart_s = 1e8;  // about 3 years
+struct Turn {
+  char axis = 'z';                 // 'x' | 'y' | 'z'
+  Vec3 board_axis = Vec3::UnitZ();
+  double rate_dps = 0.0;
+  double start_s = 0.0;
+};
+Result<Turn> parse_turn(const std::string& text);
+
 // The same config as TOML text: seed, attitude, chips and site round-trip
 // through parse_stick_config.
 std::string to_toml(const StickConfig& config);

@@ -23,9 +23,11 @@
 //   gyro_noise_scale = 1.0
 //   gyro_bias_dps = [1.0, -2.0, 0.5]   # fixed turn-on bias instead of a random draw
 //   accel_mounting_deg = [0.0, 0.0, 0.0] # ADXL345 turned on the board (rotation vector, each ±10)
+#include <cctype>
 #include <cmath>
 #include <sstream>
 
+#include "core/number_list.hpp"
 #include "core/text_file.hpp"
 #include "core/toml_reader.hpp"
 #include "sim/stick.hpp"
@@ -117,6 +119,39 @@ Result<std::optional<MagnetometerPart>> parse_magnetometer_choice(const std::str
   if (name == "none") return std::optional<MagnetometerPart>();
   return make_error(ErrorKind::InvalidArgument,
                     "magnetometer '" + name + "' is not one of hmc5883l, qmc5883l, none");
+}
+
+Result<Attitude> parse_attitude(const std::string& text) {
+  const auto bad = [&text](const std::string& why) {
+    return make_error(ErrorKind::InvalidArgument, "--attitude '" + text + "' " + why);
+  };
+  const auto v = parse_number_list(text);
+  if (!v || v->size() != 3) return bad("must be ROLL,PITCH,HEADING in degrees, e.g. 0,-30,90");
+  const Attitude a{(*v)[0], (*v)[1], (*v)[2]};
+  if (a.roll_deg < -180.0 || a.roll_deg > 180.0 || a.pitch_deg < -90.0 || a.pitch_deg > 90.0 ||
+      a.heading_deg < -360.0 || a.heading_deg > 360.0)
+    return bad("out of range: roll must be in [-180, 180], pitch in [-90, 90], heading in [-360, 360] degrees");
+  return a;
+}
+
+Result<Turn> parse_turn(const std::string& text) {
+  const auto bad = [&text](const std::string& why) {
+    return make_error(ErrorKind::InvalidArgument, "--turn '" + text + "' " + why);
+  };
+  const auto f = split_fields(text);
+  const auto rate = f.size() >= 2 ? parse_finite_number(f[1]) : std::nullopt;
+  const auto start = f.size() == 3 ? parse_finite_number(f[2]) : std::optional<double>(0.0);
+  if (f.size() < 2 || f.size() > 3 || f[0].size() != 1 || !rate || !start)
+    return bad("must be AXIS,DPS[,START_S]: a board axis x, y or z, a rate in °/s, a start time in s, e.g. z,40,12");
+  Turn t;
+  t.axis = static_cast<char>(std::tolower(static_cast<unsigned char>(f[0][0])));
+  if (t.axis != 'x' && t.axis != 'y' && t.axis != 'z') return bad("names no board axis: use x, y or z");
+  t.board_axis = t.axis == 'x' ? Vec3::UnitX() : t.axis == 'y' ? Vec3::UnitY() : Vec3::UnitZ();
+  t.rate_dps = *rate;
+  t.start_s = *start;
+  if (std::abs(t.rate_dps) > kMaxTurnRate_dps) return bad("rate must be within ±2000 °/s (the gyroscope's full scale)");
+  if (t.start_s < 0.0 || t.start_s > kMaxTurnStart_s) return bad("start time must be in [0, 1e8] s");
+  return t;
 }
 
 std::string to_toml(const StickConfig& c) {

@@ -206,3 +206,20 @@ TEST(CsvImport, RawlogsSisFallBothAccelerometersByFormat) {
   std::nth_element(diff_g.begin(), diff_g.begin() + 1200, diff_g.end());
   EXPECT_LT(diff_g[1200], 0.05) << "median ||a_adxl| - |a_mma|| in g";
 }
+
+TEST(CsvImport, ColumnsOptionIsThreeDifferentNumbersFromOne) {
+  const auto c = parse_csv_columns("2,3,4");
+  ASSERT_TRUE(c.ok()) << c.error().to_string();
+  EXPECT_EQ(*c, (std::array<int, 3>{2, 3, 4}));
+  const auto any_order = parse_csv_columns(" 9 ,1,2147483647");
+  ASSERT_TRUE(any_order.ok()) << any_order.error().to_string();
+  EXPECT_EQ(*any_order, (std::array<int, 3>{9, 1, 2147483647}));
+  for (const std::string t : {"0,1,2", "-1,2,3", "1,2,2147483648", "1,2", "1,2,3,4", "1.0,2,3", "", "x,y,z", "1,2,3junk"}) {
+    const auto r = parse_csv_columns(t);
+    ASSERT_FALSE(r.ok()) << t;
+    EXPECT_EQ(r.error().message, "--columns '" + t + "' must be X,Y,Z column numbers, counted from 1, e.g. 2,3,4");
+  }
+  const auto twice = parse_csv_columns("2,3,2");
+  ASSERT_FALSE(twice.ok());
+  EXPECT_EQ(twice.error().message, "--columns '2,3,2' names column 2 for two axes (x and z)");
+}

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/number_list.hpp"
 #include "core/units.hpp"
 #include "devices/common/raw.hpp"
 #include "devices/common/ready.hpp"
@@ -332,6 +333,21 @@ Result<SelfTestResult> Adxl345::self_test() {
   if (!st) return std::move(st.error());
   if (!restored) return std::move(restored.error());
   return result;
+}
+
+Result<std::array<int8_t, 3>> parse_offsets(const std::string& text) {
+  const auto f = split_fields(text);
+  std::array<int8_t, 3> out{};
+  bool ok = f.size() == 3;
+  for (size_t i = 0; ok && i < 3; ++i) {
+    const auto v = parse_integer(f[i]);
+    ok = v && *v >= -128 && *v <= 127;
+    if (ok) out[i] = static_cast<int8_t>(*v);
+  }
+  if (!ok)
+    return make_error(ErrorKind::InvalidArgument,
+                      "--accel-offsets '" + text + "' must be X,Y,Z with each a whole number in -128..127 LSB (15.6 mg)");
+  return out;
 }
 
 }  // namespace imulab::devices::adxl345

@@ -177,4 +177,10 @@ class Adxl345 {
   bool overrun_seen_ = false;
 };
 
+// imulab's --accel-offsets X,Y,Z: the OFSX, OFSY, OFSZ register values
+// (0x1E-0x20), whole LSB of 15.6 mg, each an 8-bit two's complement number,
+// -128..127 (datasheet, register 0x1E to 0x20). Errors: one line naming
+// --accel-offsets, quoting the text and saying what is wrong.
+Result<std::array<int8_t, 3>> parse_offsets(const std::string& text);
+
 }  // namespace imulab::devices::adxl345

@@ -20,7 +20,10 @@
 // no division and is exact at the poles and smooth next to them.
 #include "sim/wmm/wmm.hpp"
 
+#include "core/number_list.hpp"
+
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -231,6 +234,29 @@ double decimal_year(int year, int month, int day) {
   if (leap && m > 2) ++day_of_year;
   const double days_in_year = leap ? 366.0 : 365.0;
   return year + (day_of_year - 1) / days_in_year;
+}
+
+imulab::Result<WmmSite> parse_wmm_site(const std::string& text) {
+  const auto bad = [&text](const std::string& why) {
+    return make_error(ErrorKind::InvalidArgument, "--wmm '" + text + "' " + why);
+  };
+  const auto v = parse_number_list(text);
+  if (!v || v->size() < 2 || v->size() > 4)
+    return bad("must be LAT,LON[,HEIGHT_M[,YEAR]] in degrees, metres and a decimal year, e.g. 40.41,-1.11,915,2026.0");
+  WmmSite site{(*v)[0], (*v)[1], v->size() > 2 ? (*v)[2] : 0.0, std::nullopt};
+  if (v->size() > 3) site.decimal_year = (*v)[3];
+  if (site.latitude_deg < -90.0 || site.latitude_deg > 90.0) return bad("latitude must be in [-90, 90] degrees");
+  if (site.longitude_deg < -180.0 || site.longitude_deg > 360.0) return bad("longitude must be in [-180, 360] degrees");
+  if (site.height_m < kWmmMinHeight_m || site.height_m > kWmmMaxHeight_m)
+    return bad("height must be in [-1000, 850000] m above the ellipsoid (WMM2025's -1 km to 850 km)");
+  const WorldMagneticModel& m = WorldMagneticModel::wmm2025();
+  if (site.decimal_year && (*site.decimal_year < m.epoch_year() || *site.decimal_year > m.valid_until_year())) {
+    char why[128];
+    std::snprintf(why, sizeof why, "year %.6g is outside WMM2025's validity, %.1f to %.1f", *site.decimal_year,
+                  m.epoch_year(), m.valid_until_year());
+    return bad(why);
+  }
+  return site;
 }
 
 }  // namespace imulab::sim

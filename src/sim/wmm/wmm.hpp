@@ -7,6 +7,8 @@
 #pragma once
 
 #include <array>
+#include <optional>
+#include <string>
 
 #include "core/result.hpp"
 
@@ -55,5 +57,20 @@ class WorldMagneticModel {
 // days_in_year, so 2016-06-01 -> 2016 + 152/366 = 2016.4153 (leap year) and
 // 2025-01-01 -> 2025.0. Month is clamped to 1..12; day is not checked.
 double decimal_year(int year, int month, int day);
+
+// imulab's --wmm LAT,LON[,HEIGHT_M[,YEAR]]: a place and date at which to
+// take the declination from WMM2025. Latitude (geodetic, WGS84) in
+// [-90, 90] and longitude (east positive) in [-180, 360] degrees, as the
+// emulator's [site]; height above the ellipsoid in metres (default 0),
+// within the model's specified -1 km .. 850 km; decimal year within
+// WMM2025's validity 2025.0 .. 2030.0, or none (the caller takes its clock's
+// "now": the parser reads no clock). Errors: one line naming --wmm, quoting
+// the text and saying which field is wrong.
+inline constexpr double kWmmMinHeight_m = -1000.0, kWmmMaxHeight_m = 850000.0;
+struct WmmSite {
+  double latitude_deg = 0.0, longitude_deg = 0.0, height_m = 0.0;
+  std::optional<double> decimal_year;
+};
+imulab::Result<WmmSite> parse_wmm_site(const std::string& text);
 
 }  // namespace imulab::sim

@@ -735,3 +735,22 @@ TEST(Adxl345Driver, ConfigRecheckFindsResetAndReconfigures) {
   EXPECT_EQ(rig.chip->peek(A(Register::OFSZ)), 0xFB);
   EXPECT_TRUE(rig.dev.read_when_ready(50ms).ok());
 }
+
+// --accel-offsets X,Y,Z (adxl345::parse_offsets): OFSX..OFSZ are 8-bit two's
+// complement, 15.6 mg/LSB (datasheet, registers 0x1E-0x20): -128..127 whole.
+TEST(Adxl345Offsets, ThreeWholeNumbersInTheRegistersRange) {
+  const auto thesis = adxl::parse_offsets("-3,-3,-5");
+  ASSERT_TRUE(thesis.ok()) << thesis.error().to_string();
+  EXPECT_EQ(*thesis, (std::array<int8_t, 3>{-3, -3, -5}));
+  const auto edges = adxl::parse_offsets("-128, 127 ,+0");
+  ASSERT_TRUE(edges.ok()) << edges.error().to_string();
+  EXPECT_EQ(*edges, (std::array<int8_t, 3>{-128, 127, 0}));
+  for (const std::string t : {"1,2,300", "-129,0,0", "0,128,0", "1.5,0,0", "1e1,0,0", "1,2", "1,2,3,4", "", "a,b,c",
+                              "1,,3", "0x10,0,0", "99999999999999999999,0,0"}) {
+    const auto r = adxl::parse_offsets(t);
+    ASSERT_FALSE(r.ok()) << t;
+    EXPECT_EQ(r.error().kind, ErrorKind::InvalidArgument);
+    EXPECT_EQ(r.error().message,
+              "--accel-offsets '" + t + "' must be X,Y,Z with each a whole number in -128..127 LSB (15.6 mg)");
+  }
+}
