@@ -3,13 +3,13 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <spawn.h>
-#include <sys/resource.h>
 #include <sys/wait.h>
 #include <time.h>
 
 #include <csignal>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstring>
 #include <sstream>
 
@@ -17,18 +17,24 @@ extern char** environ;
 
 namespace imulab::testing {
 
+namespace {
+constexpr int kReportFd = 3;  // where imulab_test_measure writes its one line
+}  // namespace
+
 std::string imulab_binary() { return std::string(IMULAB_BINARY_DIR) + "/apps/imulab/imulab"; }
 
 CommandResult run_command(const std::vector<std::string>& argv, const std::vector<std::string>& env,
                           int interrupt_after_ms, const std::optional<StdinInput>& input) {
   CommandResult r;
-  int out_pipe[2], err_pipe[2], in_pipe[2] = {-1, -1};
-  if (pipe2(out_pipe, O_CLOEXEC) != 0 || pipe2(err_pipe, O_CLOEXEC) != 0) return r;
+  int out_pipe[2], err_pipe[2], report_pipe[2], in_pipe[2] = {-1, -1};
+  if (pipe2(out_pipe, O_CLOEXEC) != 0 || pipe2(err_pipe, O_CLOEXEC) != 0 || pipe2(report_pipe, O_CLOEXEC) != 0)
+    return r;
   if (input && pipe2(in_pipe, O_CLOEXEC) != 0) return r;
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, out_pipe[1], 1);
   posix_spawn_file_actions_adddup2(&actions, err_pipe[1], 2);
+  posix_spawn_file_actions_adddup2(&actions, report_pipe[1], kReportFd);
   if (input) {
     posix_spawn_file_actions_adddup2(&actions, in_pipe[0], 0);
   } else {
@@ -40,11 +46,14 @@ CommandResult run_command(const std::vector<std::string>& argv, const std::vecto
   std::vector<char*> envp, args;
   for (auto& e : env_strings) envp.push_back(e.data());
   envp.push_back(nullptr);
-  std::vector<std::string> argv_copy = argv;
+  // The program runs under imulab_test_measure (measure_child.cpp), which
+  // reports its exit status and its own peak memory on kReportFd.
+  std::vector<std::string> argv_copy{IMULAB_TEST_MEASURE_PATH, std::to_string(kReportFd)};
+  argv_copy.insert(argv_copy.end(), argv.begin(), argv.end());
   for (auto& a : argv_copy) args.push_back(a.data());
   args.push_back(nullptr);
   pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), envp.data());
+  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), envp.data());
   posix_spawn_file_actions_destroy(&actions);
   close(out_pipe[1]);
   close(err_pipe[1]);
@@ -65,8 +74,11 @@ CommandResult run_command(const std::vector<std::string>& argv, const std::vecto
     r.err = "spawn failed: " + std::string(std::strerror(rc));
     close(out_pipe[0]);
     close(err_pipe[0]);
+    close(report_pipe[0]);
+    close(report_pipe[1]);
     return r;
   }
+  close(report_pipe[1]);
   pollfd fds[2] = {{out_pipe[0], POLLIN, 0}, {err_pipe[0], POLLIN, 0}};
   int open_fds = 2;
   char buf[4096];
@@ -102,10 +114,24 @@ CommandResult run_command(const std::vector<std::string>& argv, const std::vecto
     }
   }
   int status = 0;
-  struct rusage usage {};
-  wait4(pid, &status, 0, &usage);
-  r.max_rss_kb = usage.ru_maxrss;  // Linux: kilobytes (getrusage(2))
+  waitpid(pid, &status, 0);
   if (in_pipe[1] >= 0) close(in_pipe[1]);
+  // Not wait4's ru_maxrss of the helper: that one holds this process's own
+  // peak (measure_child.cpp says why).
+  std::string report;
+  for (ssize_t n; (n = read(report_pipe[0], buf, sizeof buf)) > 0;) report.append(buf, static_cast<size_t>(n));
+  close(report_pipe[0]);
+  int child_status = 0, spawn_errno = 0;
+  long max_rss_kb = 0;
+  if (std::sscanf(report.c_str(), "status %d max_rss_kb %ld", &child_status, &max_rss_kb) == 2) {
+    status = child_status;
+    r.max_rss_kb = max_rss_kb;  // Linux: kilobytes (getrusage(2))
+  } else if (std::sscanf(report.c_str(), "spawn_error %d", &spawn_errno) == 1) {
+    r.err = "spawn failed: " + std::string(std::strerror(spawn_errno));
+    return r;
+  } else {
+    r.err += "imulab_test_measure reported nothing (" + report + ")";
+  }
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return r;
 }

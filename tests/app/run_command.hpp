@@ -1,5 +1,7 @@
-// Runs a program (no shell) and captures its stdout, stderr and exit code:
-// for end-to-end tests of the imulab binary.
+// Runs a program (no shell) and captures its stdout, stderr, exit code and
+// peak memory: for end-to-end tests of the imulab binary. The program runs
+// under the small imulab_test_measure (tests/app/measure_child.cpp), which
+// passes on its exit status and the Ctrl-C below.
 #pragma once
 
 #include <optional>
@@ -12,7 +14,10 @@ struct CommandResult {
   int exit_code = -1;  // 128 + signal when killed
   std::string out;
   std::string err;
-  long max_rss_kb = 0;  // the child's peak resident set (wait4's ru_maxrss)
+  // The program's own peak resident set in KiB: wait4's ru_maxrss taken by
+  // imulab_test_measure, which runs it (measure_child.cpp), so that what
+  // this process holds is not counted in.
+  long max_rss_kb = 0;
 };
 
 // What the child reads on stdin: nothing (/dev/null, the default), or
