@@ -12,8 +12,11 @@ target_compile_definitions(imulab_test_run PRIVATE IMULAB_BINARY_DIR="${PROJECT_
 target_include_directories(imulab_test_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(imulab_test_run imulab_test_measure)
 
-# A child of known peak memory for test_run_command.
+# A child of known peak memory for test_run_command (unsanitized too: the
+# test bounds its peak at 16 MiB above what it touches).
 add_executable(imulab_test_touch_memory touch_memory.cpp)
+target_compile_options(imulab_test_touch_memory PRIVATE -fno-sanitize=all)
+target_link_options(imulab_test_touch_memory PRIVATE -fno-sanitize=all)
 imulab_add_test(test_run_command SOURCES test_run_command.cpp LIBS imulab_test_run LABELS e2e)
 target_compile_definitions(test_run_command PRIVATE
   IMULAB_TEST_TOUCH_MEMORY_PATH="$<TARGET_FILE:imulab_test_touch_memory>")
