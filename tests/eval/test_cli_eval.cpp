@@ -1,8 +1,6 @@
 // End-to-end: `imulab eval broad` on trials the test writes (exact sensor
 // signals for a known orientation), its tables, JSON, sweep and errors.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -135,24 +133,16 @@ double bound_kb(double rows, double offline_runs) {
   return 32.0 * 1024.0 + (128.0 + 224.0 * offline_runs) * rows / 1024.0;
 }
 
-// Written by a child process: posix_spawn shares the spawning process's
-// memory until exec, and Linux carries that memory's peak into the child's
-// ru_maxrss, so this process must never itself hold the 100 MB the
-// writing takes, or every measurement below would read at least that.
+// Written by this process, which peaks at 100 MB doing it: run_command's
+// max_rss_kb is the program's own peak, not this process's
+// (tests/app/measure_child.cpp).
 const std::string& large_trial_dir() {
   static const imulab::testing::ScratchDir scratch("imulab_test_cli_eval_large");  // 50 MB, removed at exit
   static const std::string dir = [] {
     const std::filesystem::path d = scratch.path();
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-      for (const char* name : {"01_large", "02_large"})
-        test::write_broad_file((d / (std::string(name) + ".hdf5")).string(), test::synthetic_trial(name, 20000.0),
-                               {.gzip = true});
-      ::_exit(::testing::Test::HasFailure() ? 1 : 0);
-    }
-    int status = -1;
-    EXPECT_EQ(::waitpid(pid, &status, 0), pid);
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "writing the large trials failed";
+    for (const char* name : {"01_large", "02_large"})
+      test::write_broad_file((d / (std::string(name) + ".hdf5")).string(), test::synthetic_trial(name, 20000.0),
+                             {.gzip = true});
     return d.string();
   }();
   return dir;
