@@ -32,7 +32,11 @@ imulab_fuzzer(calibration SOURCES fuzz_calibration.cpp LIBS imulab_calib)
 imulab_fuzzer(stick_config SOURCES fuzz_stick_config.cpp LIBS imulab_sim)
 imulab_fuzzer(filter_params SOURCES fuzz_filter_params.cpp LIBS imulab_fusion)
 imulab_fuzzer(broad_shapes SOURCES fuzz_broad_shapes.cpp LIBS imulab_eval HDF5::HDF5)
-imulab_fuzzer(cli_specs SOURCES fuzz_cli_specs.cpp LIBS imulab_eval imulab_calib imulab_sim imulab_adxl345)
+# payload.cpp alone for --publish's URL: the MQTT client (libmosquitto) is
+# not needed to parse it.
+imulab_fuzzer(cli_specs SOURCES fuzz_cli_specs.cpp ${PROJECT_SOURCE_DIR}/src/mqtt/payload.cpp
+              LIBS imulab_eval imulab_calib imulab_sim imulab_adxl345 imulab_record imulab_fusion
+                   nlohmann_json::nlohmann_json)
 # protocol.cpp alone: the server's other sources (Beast, the live loop) are
 # not needed to parse a message.
 imulab_fuzzer(serve_message SOURCES fuzz_serve_message.cpp ${PROJECT_SOURCE_DIR}/src/serve/protocol.cpp

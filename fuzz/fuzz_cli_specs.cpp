@@ -1,11 +1,12 @@
 // Command-line specs, each parsed by the library that owns it (fuzz/README.md):
-// the first byte picks the parser (mod 8), the rest is the option's text.
+// the first byte picks the parser (mod 9), the rest is the option's text.
 //   0 `eval broad --sweep FILTER.PARAM=A:B:N|LIST` (src/eval)
 //   1 `--mag` (src/sim)            2 CSV `--unit` (src/calib)
 //   3 `--attitude R,P,H` (src/sim) 4 `--turn AXIS,DPS[,START_S]` (src/sim)
 //   5 `--wmm LAT,LON[,H[,YEAR]]` (src/sim/wmm)
 //   6 `--accel-offsets X,Y,Z` (src/devices/adxl345)
 //   7 `calibrate --columns X,Y,Z` (src/calib)
+//   8 `record|run --publish mqtt://HOST[:PORT]/TOPIC[?format=..&qos=..]` (src/mqtt)
 // Besides a clear error for a refused text, an accepted value must be what
 // the parser's header promises: finite and within the documented range.
 #include <cmath>
@@ -15,6 +16,7 @@
 #include "devices/adxl345/adxl345.hpp"
 #include "eval/evaluate.hpp"
 #include "fuzz_common.hpp"
+#include "mqtt/payload.hpp"
 #include "sim/stick.hpp"
 #include "sim/wmm/wmm.hpp"
 
@@ -35,7 +37,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace imulab;
   if (size == 0) return 0;
   const std::string s = fuzz::text(data + 1, size - 1);
-  switch (data[0] % 8) {
+  switch (data[0] % 9) {
     case 0: {
       auto r = eval::parse_sweep(s);
       fuzz::check_result(r);
@@ -92,7 +94,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       }
       break;
     }
-    default: {
+    case 8: {
+      auto r = mqtt::parse_url(s);
+      fuzz::check_result(r);
+      if (r)
+        require(!r->host.empty() && r->port >= 1 && r->port <= 65535 && !r->topic.empty() &&
+                    r->topic.back() != '/' && r->topic.find_first_of("+#") == std::string::npos && r->qos >= 0 &&
+                    r->qos <= 2,
+                "an MQTT URL with a host, a port 1..65535, a topic without wildcards or trailing '/', QoS 0..2");
+      break;
+    }
+    case 7: {
       auto r = calib::parse_csv_columns(s);
       fuzz::check_result(r);
       if (r)
@@ -101,6 +113,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                 "columns counted from 1, three different");
       break;
     }
+    default: break;
   }
   return 0;
 }
