@@ -121,6 +121,7 @@ int run_guided_command(const StudyCliOptions& c, study::StudyOptions o) {
     }
     return report_failure("study", r.error());
   }
+  for (const auto& w : r->warnings) console.say("warning: " + w);
   console.say(fmt::format("wrote {}/report.html, results.json, tables/*.csv{} ({} prompts in this run)", g.study.out.string(),
                           r->results["experiments"].contains("allan") ? ", kalibr_imu.yaml" : "", summary.prompts));
   for (const auto& concl : r->results["conclusions"]) std::printf("%s\n", concl.value("text", "").c_str());
@@ -159,6 +160,7 @@ int run_study_command(const StudyCliOptions& c) {
   if (!r) return report_failure("study", r.error());
   for (const auto& name : r->reused)
     std::fprintf(stderr, "imulab study: %s: its recording was complete: kept, not recorded again\n", name.c_str());
+  for (const auto& w : r->warnings) std::fprintf(stderr, "imulab study: warning: %s\n", w.c_str());
   std::fprintf(stderr, "imulab study: wrote %s/report.html, results.json, tables/*.csv%s\n", c.out.c_str(),
                r->results["experiments"].contains("allan") ? ", kalibr_imu.yaml" : "");
   for (const auto& concl : r->results["conclusions"]) std::printf("%s\n", concl.value("text", "").c_str());
@@ -193,6 +195,10 @@ void add_study_command(CLI::App& app, int& exit_code) {
       "recordings in DIR/recordings (or DIR) without acquiring: the same numbers as the live run.\n"
       "--quick takes seconds; the default study about a minute (4 h of virtual time in the Allan run).\n"
       "Memory: at most 24 MiB + 1.5 x the size of the largest recording analysed (the default study: ~60 MB).\n"
+      "Bad recordings are refused in one line naming the file and sample (stamps out of order or repeated, a\n"
+      "constant axis, a missing sensor, a window without samples, a gap in the Allan run, another study's\n"
+      "recording); saturated or overflowed samples, damaged blocks and short gaps are left out and counted\n"
+      "(\"imulab study: warning: ...\", results.json \"warnings\").\n"
       "Guided mode: on hardware (--bus /dev/i2c-N), and on the emulator with --guided, each experiment is cut into\n"
       "steps a person does: a prompt on stderr says what (the pose: roll, pitch, heading; which axis to turn, which\n"
       "way, how fast, how long to hold), Enter on stdin starts the step, and its hold is timed from when the rig\n"

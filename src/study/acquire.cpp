@@ -1,12 +1,15 @@
 #include "study/acquire.hpp"
 
+#include <array>
 #include <filesystem>
+#include <optional>
 
 #include <fmt/format.h>
 
 #include "devices/probe/probe.hpp"
 #include "devices/stick/sensor_stick.hpp"
 #include "record/reader.hpp"
+#include "record/time_order.hpp"
 #include "record/writer.hpp"
 #include "replay/chip_description.hpp"
 #include "replay/replay.hpp"
@@ -120,6 +123,21 @@ record::SampleRecord StudySample::record() const {
 
 namespace {
 
+using record::SensorId;
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  size_t from = 0;
+  while (from < text.size()) {
+    const size_t nl = text.find('\n', from);
+    const std::string line = text.substr(from, nl == std::string::npos ? std::string::npos : nl - from);
+    if (!line.empty()) lines.push_back(line);
+    if (nl == std::string::npos) break;
+    from = nl + 1;
+  }
+  return lines;
+}
+
 // The header's study fields into `out` (experiment, plan, acquisition, emulator).
 Status read_study_header(Loaded& out) {
   const std::string& path = out.path;
@@ -163,12 +181,65 @@ Result<Loaded> load_recording(const std::string& path) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
   if (!ec) out.samples.reserve(static_cast<size_t>(size / 46 + 1));
+  // Checked as the samples stream by (the sink cannot return: the first
+  // problem is kept and the rest of the file is only skipped through).
+  std::array<record::TimeOrderCheck, 3> order{record::TimeOrderCheck(SensorId::Accel),
+                                              record::TimeOrderCheck(SensorId::Mag),
+                                              record::TimeOrderCheck(SensorId::Gyro)};
+  std::array<size_t, 3> count{}, overflowed{};
+  std::array<Vec3, 3> lo, hi;
+  std::optional<Error> bad;
   IMULAB_TRY_ASSIGN(auto reader, record::RecordingReader::scan(path, [&](const record::SampleRecord& s) {
+                      if (bad) return;
+                      const size_t k = record::sensor_index(s.sensor);
+                      if (auto st = order[k].next(s.sample.t); !st) {
+                        bad = st.error();
+                        return;
+                      }
+                      const size_t index = count[k]++;
+                      bool finite = true;
+                      for (int a = 0; a < 3; ++a) {
+                        if (std::isfinite(s.sample.value[a])) continue;
+                        finite = false;
+                        // The HMC5883L's −4096 (DS p. 15): the driver's NaN, flagged; anything else is a broken file.
+                        if ((s.sample.flags & devices::kOverflow) == 0 || !std::isnan(s.sample.value[a])) {
+                          bad = make_error(ErrorKind::InvalidArgument,
+                                           fmt::format("{} sample {} (t = {:.6f} s): axis {} is {} without the "
+                                                       "chip's overflow flag",
+                                                       record::sensor_name(s.sensor), index, to_seconds(s.sample.t),
+                                                       "xyz"[a], s.sample.value[a]));
+                          return;
+                        }
+                      }
+                      if (!finite) {
+                        ++overflowed[k];  // an overflowed reading: no value to analyse
+                        return;
+                      }
+                      if (count[k] - overflowed[k] == 1) lo[k] = hi[k] = s.sample.value;
+                      lo[k] = lo[k].cwiseMin(s.sample.value);
+                      hi[k] = hi[k].cwiseMax(s.sample.value);
                       out.samples.push_back(StudySample::from(s));
                     }));
+  if (bad) return Error(std::move(*bad)).with_device(path);
   out.header = reader.header();
   out.complete = reader.recovery().complete();
   IMULAB_TRY(read_study_header(out));
+  for (SensorId sensor : record::kAllSensors) {
+    const size_t k = record::sensor_index(sensor);
+    const size_t n = count[k] - overflowed[k];
+    for (int a = 0; a < 3 && n > 1; ++a)
+      if (lo[k][a] == hi[k][a])
+        return make_error(ErrorKind::InvalidArgument,
+                          fmt::format("{} axis {} is constant (every one of its {} samples {:.6g} {}): a stuck chip or "
+                                      "an edited file, no experiment holds a sensor that still",
+                                      record::sensor_name(sensor), "xyz"[a], n, lo[k][a], record::sensor_unit(sensor)))
+            .with_device(path);
+    if (overflowed[k] > 0)
+      out.warnings.push_back(fmt::format("{}: {} overflowed {} sample(s) (a NaN axis, flagged by the driver) left out",
+                                         path, overflowed[k], record::sensor_name(sensor)));
+  }
+  if (!out.complete)
+    for (const auto& line : split_lines(reader.recovery().to_string())) out.warnings.push_back(line);
   return out;
 }
 

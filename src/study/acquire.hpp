@@ -69,11 +69,21 @@ struct Loaded {
   bool emulated = false;
   sim::StickConfig config;  // the emulator's configuration (when emulated)
   bool complete = false;    // closed cleanly, no damage
+  // What was left out or found and is not an error (README "Bad
+  // recordings"): one line each, naming the file; into results.json
+  // "warnings" and on stderr.
+  std::vector<std::string> warnings;
 };
 
 // Errors: not a recording, not a study recording (no plan in its header),
-// a damaged plan. A cut recording loads with complete = false. The file is
-// streamed (record::RecordingReader::scan): only `samples` stays in memory.
+// a damaged plan; and, one line naming the file and the sample, a sensor's
+// time stamps out of order or repeated (record::TimeOrderCheck), a value
+// that is not finite without the chip's overflow flag, an axis constant over
+// the whole recording (a stuck chip: every experiment moves the board or
+// holds it long enough for the noise to show). An overflowed sample (NaN
+// axis, flagged) is left out and counted in `warnings`, as is damage. A cut
+// recording loads with complete = false. The file is streamed
+// (record::RecordingReader::scan): only `samples` stays in memory.
 Result<Loaded> load_recording(const std::string& path);
 
 // True when `path` is a complete recording of `experiment` (resume skips it).

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <algorithm>
+#include <array>
 #include <set>
 
 #include <fmt/format.h>
@@ -58,6 +60,125 @@ double get(const json& j, std::initializer_list<const char*> path, double fallba
     p = &(*p)[k];
   }
   return p->is_number() ? p->get<double>() : fallback;
+}
+
+using record::SensorId;
+
+// The sensors each analysis reads (exp_*.cpp): a recording without one of
+// them is of another sensor set.
+std::vector<SensorId> sensors_needed(const std::string& experiment) {
+  if (experiment == "accel_range" || experiment == "accel_accuracy") return {SensorId::Accel};
+  if (experiment == "mag") return {SensorId::Accel, SensorId::Mag};
+  if (experiment == "gyro") return {SensorId::Gyro};
+  if (experiment == "allan") return {SensorId::Gyro, SensorId::Accel};
+  return {SensorId::Accel, SensorId::Mag, SensorId::Gyro};  // calibration, fusion
+}
+
+// What a recording must hold for its experiment's analysis, checked before
+// it (README "Bad recordings"); what can be left out is, and counted in
+// rec.warnings. Errors name the file and the sensor, sample or window.
+Status check_for_analysis(Loaded& rec, const std::string& experiment) {
+  const auto needed = sensors_needed(experiment);
+  std::array<size_t, 3> n{};
+  for (const auto& s : rec.samples) ++n[record::sensor_index(s.sensor)];
+  std::string names;
+  for (SensorId sn : needed) names += (names.empty() ? "" : ", ") + std::string(record::sensor_name(sn));
+  for (SensorId sn : needed)
+    if (n[record::sensor_index(sn)] == 0)
+      return make_error(ErrorKind::InvalidArgument,
+                        fmt::format("no {} samples: the {} experiment reads the {} (a recording of another sensor set)",
+                                    record::sensor_name(sn), experiment, names))
+          .with_device(rec.path);
+  const auto is_needed = [&](SensorId sn) { return std::find(needed.begin(), needed.end(), sn) != needed.end(); };
+
+  // Saturated samples (an axis at the end of its range, the driver's flag)
+  // bias every mean and fit they are in: left out and counted, except the
+  // gyroscope's in the spins, where reaching the range is what is measured.
+  const auto spins = rec.plan.in_phase("spin");
+  std::array<size_t, 3> saturated{};
+  std::erase_if(rec.samples, [&](const StudySample& s) {
+    if (!s.saturated()) return false;
+    if (experiment == "gyro" && s.sensor == SensorId::Gyro &&
+        std::any_of(spins.begin(), spins.end(), [&](const Window* w) { return s.t >= w->start && s.t <= w->end; }))
+      return false;
+    ++saturated[record::sensor_index(s.sensor)];
+    return true;
+  });
+  for (SensorId sn : record::kAllSensors)
+    if (saturated[record::sensor_index(sn)] > 0)
+      rec.warnings.push_back(fmt::format("{}: {} saturated {} sample(s) (an axis at the end of its range) left out",
+                                         rec.path, saturated[record::sensor_index(sn)], record::sensor_name(sn)));
+
+  // Every window of the plan must have samples: a recording cut before it,
+  // or of another plan, cannot give its numbers.
+  Nanos last{0};
+  for (const auto& s : rec.samples) last = std::max(last, s.t);
+  for (const auto& w : rec.plan.windows) {
+    const bool any = std::any_of(rec.samples.begin(), rec.samples.end(), [&](const StudySample& s) {
+      return is_needed(s.sensor) && s.t >= w.start && s.t <= w.end;
+    });
+    if (!any)
+      return make_error(ErrorKind::InvalidArgument,
+                        fmt::format("no {} samples in the plan's window \"{}\" (t = {:.1f} to {:.1f} s){}", names,
+                                    w.name.empty() ? w.phase : w.name, to_seconds(w.start), to_seconds(w.end),
+                                    last < w.start ? fmt::format(": the recording ends at t = {:.1f} s (cut short; run "
+                                                                 "the study without --from to record it again)",
+                                                                 to_seconds(last))
+                                                   : std::string(": samples missing")))
+          .with_device(rec.path);
+  }
+
+  // Gaps in a sensor's stamps inside a window. The Allan deviation needs
+  // uniform sampling (one reading per τ0 = 0.1 s): a gap of more than 5
+  // periods in its still window is refused, as imulab allan does; elsewhere
+  // a window just has fewer readings, and gaps over 1 s are counted.
+  const auto in_window = [&](Nanos a, Nanos b, const std::string& phase) -> const Window* {
+    for (const auto& w : rec.plan.windows)
+      if ((phase.empty() || w.phase == phase) && a < w.end && b > w.start) return &w;
+    return nullptr;
+  };
+  std::array<std::optional<Nanos>, 3> prev;
+  std::array<size_t, 3> index{}, gaps{};
+  std::array<double, 3> longest{};
+  for (const auto& s : rec.samples) {
+    const size_t k = record::sensor_index(s.sensor);
+    const size_t i = index[k]++;
+    const auto before = prev[k];
+    prev[k] = s.t;
+    if (!before || !is_needed(s.sensor)) continue;
+    const double gap_s = to_seconds(s.t - *before);
+    if (experiment == "allan" && gap_s > 0.5)
+      if (const Window* w = in_window(*before, s.t, "static"))
+        return make_error(ErrorKind::InvalidArgument,
+                          fmt::format("{} sample {} (t = {:.3f} s) follows a gap of {:.3g} s ({:.0f} periods of 0.1 s) "
+                                      "in the window \"{}\": the Allan deviation needs uniform sampling",
+                                      record::sensor_name(s.sensor), i, to_seconds(s.t), gap_s, gap_s / 0.1, w->name))
+            .with_device(rec.path);
+    if (gap_s > 1.0 && in_window(*before, s.t, "") != nullptr) {
+      ++gaps[k];
+      longest[k] = std::max(longest[k], gap_s);
+    }
+  }
+  for (SensorId sn : record::kAllSensors)
+    if (gaps[record::sensor_index(sn)] > 0)
+      rec.warnings.push_back(fmt::format("{}: {} gap(s) of over 1 s in the {}'s time stamps inside the plan's windows "
+                                         "(the longest {:.3g} s): those windows have fewer readings",
+                                         rec.path, gaps[record::sensor_index(sn)], record::sensor_name(sn),
+                                         longest[record::sensor_index(sn)]));
+  return {};
+}
+
+// The first number in `j` that is not finite, as a path ("x.angles[3].bias"):
+// an analysis of a bad recording must be an error, never a NaN in results.json.
+std::optional<std::string> non_finite(const json& j, const std::string& at) {
+  if (j.is_number_float() && !std::isfinite(j.get<double>())) return at;
+  if (j.is_object())
+    for (const auto& [k, v] : j.items())
+      if (auto p = non_finite(v, at.empty() ? k : at + "." + k)) return p;
+  if (j.is_array())
+    for (size_t i = 0; i < j.size(); ++i)
+      if (auto p = non_finite(j[i], at + "[" + std::to_string(i) + "]")) return p;
+  return std::nullopt;
 }
 
 }  // namespace
@@ -235,6 +356,7 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
   doc.sections.push_back(intro);
 
   const auto& list = experiments();
+  std::optional<std::pair<std::string, std::string>> first_identity;  // --from: (identity, file) of the first
   json ex = json::object();
   json files = json::object();
   for (size_t i = 0; i < list.size(); ++i) {
@@ -246,7 +368,14 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
     fs::path path;
     if (o.from) {
       auto p = find_recording(*o.from, e.name);
+      if (!p && only.count(e.name))
+        return usage(fmt::format("--from {}: no recording of \"{}\" (expected {})", o.from->string(), e.name,
+                                 (*o.from / "recordings" / (e.name + ".imrec")).string()));
       if (!p) {
+        r.warnings.push_back(fmt::format("--from {}: no recording of \"{}\": not analysed{}", o.from->string(), e.name,
+                                         e.name == "calibration" ? " (the later experiments apply no calibration of "
+                                                                   "their own)"
+                                                                 : ""));
         doc.sections.push_back({e.name, e.title, {report::Paragraph{"No recording of this experiment in " + o.from->string() + "."}}});
         continue;
       }
@@ -267,17 +396,42 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
       }
     }
     report_stage(Stage::Analysing, 0.0);
-    IMULAB_TRY_ASSIGN(const Loaded loaded, load_recording(path.string()));
+    IMULAB_TRY_ASSIGN(Loaded loaded, load_recording(path.string()));
     if (loaded.experiment != e.name)
       return usage(fmt::format("{}: a recording of \"{}\", not of \"{}\"", path.string(), loaded.experiment, e.name));
+    if (o.from) {
+      // One study's recordings: another seed, configuration, --quick (other
+      // plans) or board would mix two sticks' numbers (experiment 1's
+      // calibration applied to another one's data).
+      std::string id;
+      for (const auto& [k, v] : loaded.header.extra)
+        if (k == kIdentityKey) id = v;
+      if (!first_identity) first_identity = std::make_pair(id, path.string());
+      else if (id != first_identity->first)
+        return usage(fmt::format("{}: a recording of another study ({}; {}: {}): analyse each study's folder on its own",
+                                 path.string(), id.empty() ? "no study identity" : id, first_identity->second,
+                                 first_identity->first.empty() ? "no study identity" : first_identity->first));
+    }
+    IMULAB_TRY(check_for_analysis(loaded, e.name));
     auto analysis = e.analyse(loaded, ctx);
     if (!analysis) return Error(analysis.error()).with_device(path.string());
+    if (auto at = non_finite(analysis->results, ""))
+      return usage(fmt::format("{}: the {} analysis gave a result that is not a number ({}) from this recording: its "
+                               "samples cannot give that figure",
+                               path.string(), e.name, *at));
     analysis->section.title = e.title;
     if (!loaded.complete)
       analysis->section.blocks.insert(analysis->section.blocks.begin(),
                                       report::Paragraph{"Warning: this recording was cut or damaged; only its readable "
                                                         "blocks were analysed."});
     analysis->results["recording_complete"] = loaded.complete;
+    analysis->results["warnings"] = loaded.warnings;
+    if (!loaded.warnings.empty()) {
+      report::Paragraph p{"Warnings about this recording:"};
+      for (const auto& w : loaded.warnings) p.text += " " + w + ".";
+      analysis->section.blocks.insert(analysis->section.blocks.begin(), p);
+    }
+    r.warnings.insert(r.warnings.end(), loaded.warnings.begin(), loaded.warnings.end());
     ex[e.name] = analysis->results;
     files[e.name] = fs::relative(path, o.from ? *o.from : o.out).string();
     ctx.results[e.name] = analysis->results;
@@ -313,6 +467,7 @@ Result<StudyResult> run_study(const StudyOptions& o, const StudyProgress& progre
                {"source", !o.source.empty() ? o.source : o.from ? "recordings" : "emulator"},
                {"recordings", files},
                {"experiments", ex},
+               {"warnings", r.warnings},
                {"conclusions", concl},
                // Which calibration the experiments after the first applied.
                {"calibration", o.calibration ? json{{"source", "file"}, {"id", o.calibration_id}}

@@ -52,6 +52,9 @@ struct StudyResult {
   report::Document document;
   std::vector<std::string> recorded;  // experiments acquired in this run
   std::vector<std::string> reused;    // complete recordings found and kept (resume)
+  // One line each: what was left out or is missing and was not an error
+  // (README "Bad recordings"); also results.json "warnings".
+  std::vector<std::string> warnings;
 };
 
 // The seed of experiment `index`'s emulated stick: every experiment its own

@@ -29,5 +29,5 @@ imulab_add_test(test_record_rotation SOURCES test_record_rotation.cpp
   LIBS imulab_test_run imulab_record LABELS e2e)
 add_dependencies(test_record_rotation imulab)
 
-imulab_add_test(test_bad_inputs SOURCES test_bad_inputs.cpp LIBS imulab_test_run imulab_record LABELS e2e)
+imulab_add_test(test_bad_inputs SOURCES test_bad_inputs.cpp LIBS imulab_test_run imulab_record nlohmann_json::nlohmann_json LABELS e2e)
 add_dependencies(test_bad_inputs imulab)

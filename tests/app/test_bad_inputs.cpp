@@ -1,7 +1,9 @@
 // Every bad analysis input is a clear error (issue 9): each case below is a
 // good input — a static recording of the emulated stick made by imulab
 // record, or a CSV written here by hand — with one thing wrong, fed to each
-// entry point that takes it (imulab allan, imulab calibrate --from). Each
+// entry point that takes it (imulab allan, imulab calibrate --from; and a
+// quick study's folder with one recording altered, for imulab study --from,
+// whose one error line follows its progress lines). Each
 // must exit 2 (bad input: apps/imulab/commands.hpp) with ONE line on stderr
 // naming what was wrong and where (file, sample index or line, sensor,
 // axis), and never print nan or inf. The good inputs themselves are run
@@ -18,6 +20,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "record/reader.hpp"
 #include "record/writer.hpp"
@@ -316,4 +320,217 @@ TEST(BadInputs, SaturatedSamplesAreLeftOutAndCounted) {
     return out;
   };
   EXPECT_EQ(strip(c.out), strip(d.out));
+}
+
+// ---- imulab study --from DIR ----
+// The base: a quick study (seed 4) recorded once; each case copies its
+// folder and alters one experiment's recording through the record writer
+// (every sample in file order, `edit` on all of them).
+namespace {
+
+const std::string& study_base() {
+  static const std::string dir = [] {
+    const std::string d = scratch() + "/study_base";
+    auto r = run_command({imulab_binary(), "study", "--quick", "--seed", "4", "--out", d});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return d;
+  }();
+  return dir;
+}
+
+std::string study_copy(const std::string& name) {
+  const std::string d = scratch() + "/study_" + name;
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d + "/recordings");
+  for (const auto& f : std::filesystem::directory_iterator(study_base() + "/recordings"))
+    if (f.is_regular_file()) std::filesystem::copy_file(f.path(), d + "/recordings/" + f.path().filename().string());
+  return d;
+}
+
+std::string study_recording(const std::string& dir, const std::string& experiment) {
+  return dir + "/recordings/" + experiment + ".imrec";
+}
+
+void alter_study(const std::string& dir, const std::string& experiment,
+                 const std::function<void(std::vector<record::SampleRecord>&)>& edit) {
+  const std::string path = study_recording(dir, experiment);
+  auto reader = record::RecordingReader::open(path);
+  ASSERT_TRUE(reader.ok()) << reader.error().to_string();
+  std::vector<record::SampleRecord> samples = reader->samples();
+  edit(samples);
+  auto w = record::RecordingWriter::create(path, reader->header(), {.sync_each_block = false, .overwrite = true});
+  ASSERT_TRUE(w.ok()) << w.error().to_string();
+  for (const auto& s : samples) ASSERT_TRUE((*w)->append(s).ok());
+  ASSERT_TRUE((*w)->close().ok());
+}
+
+// The k-th sample of `sensor` (0-based, what the messages name).
+record::SampleRecord& nth(std::vector<record::SampleRecord>& v, record::SensorId sensor, size_t k) {
+  for (auto& s : v)
+    if (s.sensor == sensor && k-- == 0) return s;
+  ADD_FAILURE() << "no such sample";
+  return v.front();
+}
+
+std::vector<std::string> study_from(const std::string& dir, const std::vector<std::string>& only) {
+  std::vector<std::string> argv{imulab_binary(), "study", "--from", dir, "--out", dir + "/out"};
+  for (const auto& o : only) argv.insert(argv.end(), {"--only", o});
+  return argv;
+}
+
+// A study's bad input: exit 2, stderr its progress lines and then ONE error
+// line naming `must_name`; nothing on stdout.
+void expect_study_error(const std::string& name, const std::vector<std::string>& argv,
+                        const std::vector<std::string>& must_name) {
+  SCOPED_TRACE(name);
+  const auto r = run_command(argv);
+  EXPECT_EQ(r.exit_code, 2) << name << "\nstderr:\n" << r.err;
+  static const std::regex progress(R"(^imulab study: \d+/\d+ \w+: [a-z ,]+ \d+%$)");
+  std::vector<std::string> other;
+  for (const auto& l : split_lines(r.err))
+    if (!l.empty() && !std::regex_match(l, progress)) other.push_back(l);
+  ASSERT_EQ(other.size(), 1u) << name << ": stderr:\n" << r.err;
+  for (const auto& s : must_name) EXPECT_NE(other[0].find(s), std::string::npos) << name << ": '" << s << "' not in: " << other[0];
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+// results.json of a study run that went on: no NaN in any experiment's
+// results (nlohmann writes it as null; the conclusions' null is a figure of
+// an experiment not run).
+nlohmann::json study_results(const std::string& dir) {
+  std::ifstream f(dir + "/out/results.json");
+  const auto j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["experiments"].dump().find("null"), std::string::npos) << "a NaN in " << dir << "/out/results.json";
+  return j;
+}
+
+}  // namespace
+
+TEST(BadInputs, StudyFromTheGoodFolderIsAccepted) {
+  const std::string d = study_copy("good");
+  const auto r = run_command(study_from(d, {}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  const auto j = study_results(d);
+  EXPECT_TRUE(j["warnings"].empty());
+  for (const auto& [name, e] : j["experiments"].items()) EXPECT_TRUE(e["warnings"].empty()) << name;
+}
+
+TEST(BadInputs, StudyFromBadRecordingsIsOneLine) {
+  using S = std::vector<record::SampleRecord>;
+  using record::SensorId;
+  const std::string order = study_copy("order");
+  alter_study(order, "gyro", [](S& v) { std::swap(nth(v, SensorId::Gyro, 300).sample.t, nth(v, SensorId::Gyro, 301).sample.t); });
+  const std::string dup = study_copy("dup");
+  alter_study(dup, "gyro", [](S& v) { nth(v, SensorId::Gyro, 401).sample.t = nth(v, SensorId::Gyro, 400).sample.t; });
+  const std::string constant = study_copy("constant");
+  alter_study(constant, "gyro", [](S& v) {
+    for (auto& s : v)
+      if (s.sensor == SensorId::Gyro) s.sample.value[2] = 0.01;
+  });
+  // 2 s of gyroscope samples missing in the Allan run's still window (which starts after the 25 min warm-up).
+  const std::string gap = study_copy("gap");
+  alter_study(gap, "allan", [](S& v) {
+    const imulab::Nanos from = v.front().sample.t + imulab::Nanos(600'000'000'000);
+    std::erase_if(v, [&](const record::SampleRecord& s) {
+      return s.sensor == SensorId::Gyro && s.sample.t >= from && s.sample.t < from + imulab::Nanos(2'000'000'000);
+    });
+  });
+  // Cut short: the calibration's samples after its first minute are gone (the file closed cleanly, as a
+  // recording of a shorter run would; a file cut by a crash is the same to the analysis, plus its recovery note).
+  const std::string cut = study_copy("cut");
+  alter_study(cut, "calibration", [](S& v) {
+    const imulab::Nanos end = v.front().sample.t + imulab::Nanos(60'000'000'000);
+    std::erase_if(v, [&](const record::SampleRecord& s) { return s.sample.t > end; });
+  });
+  const std::string no_mag = study_copy("no_mag");
+  alter_study(no_mag, "mag", [](S& v) { std::erase_if(v, [](const record::SampleRecord& s) { return s.sensor == SensorId::Mag; }); });
+  // Another study's recording (seed 5) among seed 4's.
+  const std::string mixed = study_copy("mixed");
+  {
+    const std::string other = scratch() + "/study_seed5";
+    auto r = run_command({imulab_binary(), "study", "--quick", "--seed", "5", "--only", "accel_range", "--out", other});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::filesystem::copy_file(study_recording(other, "accel_range"), study_recording(mixed, "accel_range"),
+                               std::filesystem::copy_options::overwrite_existing);
+  }
+  const std::string missing = study_copy("missing");
+  std::filesystem::remove(study_recording(missing, "mag"));
+
+  expect_study_error("out of order", study_from(order, {"gyro"}), {study_recording(order, "gyro"), "gyroscope sample 301", "out of order"});
+  expect_study_error("duplicated", study_from(dup, {"gyro"}), {study_recording(dup, "gyro"), "gyroscope sample 401", "duplicated"});
+  expect_study_error("constant", study_from(constant, {"gyro"}), {study_recording(constant, "gyro"), "gyroscope axis z is constant"});
+  expect_study_error("gap", study_from(gap, {"allan"}), {study_recording(gap, "allan"), "gyroscope sample", "gap of 2", "uniform sampling"});
+  expect_study_error("cut short", study_from(cut, {"calibration"}), {study_recording(cut, "calibration"), "window", "ends at t = 6", "cut short"});
+  expect_study_error("no magnetometer", study_from(no_mag, {"mag"}), {study_recording(no_mag, "mag"), "no magnetometer samples", "another sensor set"});
+  expect_study_error("another study", study_from(mixed, {"calibration", "accel_range"}), {study_recording(mixed, "accel_range"), "another study", "seed 5"});
+  expect_study_error("missing, asked for", study_from(missing, {"mag"}), {missing, "no recording of \"mag\""});
+
+  // A missing experiment not asked for by name: the others are analysed, and it is said.
+  const auto r = run_command(study_from(missing, {}));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("imulab study: warning: --from " + missing + ": no recording of \"mag\": not analysed"), std::string::npos) << r.err;
+  const auto j = study_results(missing);
+  EXPECT_FALSE(j["experiments"].contains("mag"));
+  EXPECT_EQ(j["warnings"].size(), 1u) << j["warnings"];
+}
+
+// What can be left out is, counted; the numbers are then those without it.
+TEST(BadInputs, StudyFromLeavesOutSaturatedAndOverflowedSamplesAndCountsGapsAndDamage) {
+  using S = std::vector<record::SampleRecord>;
+  using record::SensorId;
+  // Three accelerometer readings of accel_accuracy flagged clipped, and the same recording without them.
+  const std::vector<size_t> clipped{1000, 2000, 3000};
+  const std::string sat = study_copy("saturated");
+  alter_study(sat, "accel_accuracy", [&](S& v) {
+    for (size_t k : clipped) nth(v, SensorId::Accel, k).sample.flags |= imulab::devices::kSaturatedX;
+  });
+  const std::string removed = study_copy("saturated_removed");
+  alter_study(removed, "accel_accuracy", [&](S& v) {
+    for (auto it = clipped.rbegin(); it != clipped.rend(); ++it) {
+      record::SampleRecord* p = &nth(v, SensorId::Accel, *it);
+      v.erase(v.begin() + (p - v.data()));
+    }
+  });
+  // (With experiment 1, so that every figure of accel_accuracy, the calibrated ones too, is a number.)
+  const auto a = run_command(study_from(sat, {"calibration", "accel_accuracy"}));
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_NE(a.err.find("warning: " + study_recording(sat, "accel_accuracy") + ": 3 saturated accelerometer sample(s)"), std::string::npos) << a.err;
+  const auto b = run_command(study_from(removed, {"calibration", "accel_accuracy"}));
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  auto ja = study_results(sat)["experiments"]["accel_accuracy"], jb = study_results(removed)["experiments"]["accel_accuracy"];
+  EXPECT_EQ(ja["warnings"].size(), 1u);
+  ja.erase("warnings");
+  jb.erase("warnings");
+  EXPECT_EQ(ja, jb);
+
+  // An overflowed magnetometer reading (the HMC5883L's −4096: NaN, flagged) in the mag experiment: left out, counted.
+  const std::string over = study_copy("overflow");
+  alter_study(over, "mag", [](S& v) {
+    auto& s = nth(v, SensorId::Mag, 250);
+    s.sample.value[1] = std::nan("");
+    s.sample.flags |= imulab::devices::kOverflow | imulab::devices::kSaturatedY;
+  });
+  const auto o = run_command(study_from(over, {"mag"}));
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  EXPECT_NE(o.err.find("1 overflowed magnetometer sample(s)"), std::string::npos) << o.err;
+  study_results(over);
+
+  // A damaged block in the middle of the gyro recording: skipped (the recovery's note), the gap it leaves counted.
+  const std::string damaged = study_copy("damaged");
+  {
+    const std::string path = study_recording(damaged, "gyro");
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    const auto size = std::filesystem::file_size(path);
+    f.seekp(static_cast<std::streamoff>(size / 2));
+    const char junk[16] = {'d', 'a', 'm', 'a', 'g', 'e', 'd', '!', 'd', 'a', 'm', 'a', 'g', 'e', 'd', '!'};
+    f.write(junk, sizeof junk);
+  }
+  const auto g = run_command(study_from(damaged, {"gyro"}));
+  ASSERT_EQ(g.exit_code, 0) << g.err;
+  EXPECT_NE(g.err.find("warning: " + study_recording(damaged, "gyro") + ": block at byte offset"), std::string::npos) << g.err;
+  EXPECT_NE(g.err.find("gap(s) of over 1 s in the gyroscope's time stamps"), std::string::npos) << g.err;
+  const auto jg = study_results(damaged)["experiments"]["gyro"];
+  EXPECT_FALSE(jg["recording_complete"].get<bool>());
+  EXPECT_GE(jg["warnings"].size(), 2u) << jg["warnings"];
 }
