@@ -124,7 +124,10 @@ Status check_for_analysis(Loaded& rec, const std::string& experiment) {
                                     last < w.start ? fmt::format(": the recording ends at t = {:.1f} s (cut short; run "
                                                                  "the study without --from to record it again)",
                                                                  to_seconds(last))
-                                                   : std::string(": samples missing")))
+                                                   : !rec.complete && !rec.warnings.empty()
+                                                         ? ": samples missing, the recording is damaged (" +
+                                                               rec.warnings.front() + ")"
+                                                         : std::string(": samples missing")))
           .with_device(rec.path);
   }
 

@@ -23,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "record/codec.hpp"
 #include "record/reader.hpp"
 #include "record/writer.hpp"
 #include "run_command.hpp"
@@ -364,6 +365,42 @@ void alter_study(const std::string& dir, const std::string& experiment,
   ASSERT_TRUE((*w)->close().ok());
 }
 
+// The same, written block by block with the record codec, with no check of
+// the samples: for what the writer refuses to write (a NaN without the
+// overflow flag), as a crafted or foreign file would hold it, checksums valid.
+void craft_study(const std::string& dir, const std::string& experiment,
+                 const std::function<void(std::vector<record::SampleRecord>&)>& edit) {
+  namespace codec = record::codec;
+  const std::string path = study_recording(dir, experiment);
+  auto reader = record::RecordingReader::open(path);
+  ASSERT_TRUE(reader.ok()) << reader.error().to_string();
+  std::vector<record::SampleRecord> samples = reader->samples();
+  edit(samples);
+  const auto pre = codec::encode_preamble();
+  std::vector<uint8_t> file(pre.begin(), pre.end());
+  auto header = codec::encode_header(reader->header());
+  ASSERT_TRUE(header.ok());
+  codec::append_block(file, codec::BlockType::Header, 0, *header);
+  record::EndSummary end;
+  uint64_t seq = 1;
+  codec::SampleBatchEncoder batch;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    batch.add(samples[i]);
+    ++end.samples_by_sensor[record::sensor_index(samples[i].sensor)];
+    if (batch.count() == 4096 || i + 1 == samples.size()) {
+      codec::append_block(file, codec::BlockType::Samples, seq++, batch.payload());
+      batch.clear();
+    }
+  }
+  end.data_blocks = seq - 1;
+  end.samples_total = samples.size();
+  end.first_t_ns = samples.front().sample.t.count();
+  end.last_t_ns = samples.back().sample.t.count();
+  codec::append_block(file, codec::BlockType::End, seq, codec::encode_end(end));
+  std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(file.data()),
+                                                                static_cast<std::streamsize>(file.size()));
+}
+
 // The k-th sample of `sensor` (0-based, what the messages name).
 record::SampleRecord& nth(std::vector<record::SampleRecord>& v, record::SensorId sensor, size_t k) {
   for (auto& s : v)
@@ -443,6 +480,10 @@ TEST(BadInputs, StudyFromBadRecordingsIsOneLine) {
     const imulab::Nanos end = v.front().sample.t + imulab::Nanos(60'000'000'000);
     std::erase_if(v, [&](const record::SampleRecord& s) { return s.sample.t > end; });
   });
+  const std::string nan = study_copy("nan");
+  craft_study(nan, "mag", [](S& v) { nth(v, SensorId::Mag, 250).sample.value[1] = std::nan(""); });
+  const std::string unchanged = study_copy("crafted_unchanged");  // the crafting itself breaks nothing
+  craft_study(unchanged, "mag", [](S&) {});
   const std::string no_mag = study_copy("no_mag");
   alter_study(no_mag, "mag", [](S& v) { std::erase_if(v, [](const record::SampleRecord& s) { return s.sensor == SensorId::Mag; }); });
   // Another study's recording (seed 5) among seed 4's.
@@ -459,6 +500,13 @@ TEST(BadInputs, StudyFromBadRecordingsIsOneLine) {
 
   expect_study_error("out of order", study_from(order, {"gyro"}), {study_recording(order, "gyro"), "gyroscope sample 301", "out of order"});
   expect_study_error("duplicated", study_from(dup, {"gyro"}), {study_recording(dup, "gyro"), "gyroscope sample 401", "duplicated"});
+  // The reader drops the block holding it as damaged (record::validate): its window is then without samples.
+  expect_study_error("nan", study_from(nan, {"mag"}), {study_recording(nan, "mag"), "window", "damaged", "malformed payload", "magnetometer value axis y is not finite"});
+  {
+    const auto ok = run_command(study_from(unchanged, {"mag"}));
+    EXPECT_EQ(ok.exit_code, 0) << ok.err;
+    EXPECT_EQ(ok.err.find("warning"), std::string::npos) << ok.err;
+  }
   expect_study_error("constant", study_from(constant, {"gyro"}), {study_recording(constant, "gyro"), "gyroscope axis z is constant"});
   expect_study_error("gap", study_from(gap, {"allan"}), {study_recording(gap, "allan"), "gyroscope sample", "gap of 2", "uniform sampling"});
   expect_study_error("cut short", study_from(cut, {"calibration"}), {study_recording(cut, "calibration"), "window", "ends at t = 6", "cut short"});
