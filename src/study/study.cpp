@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include "core/units.hpp"
 #include "study/acquire.hpp"
 #include "study/experiment.hpp"
 #include "study/guided.hpp"
@@ -90,6 +91,35 @@ Status check_for_analysis(Loaded& rec, const std::string& experiment) {
                                     record::sensor_name(sn), experiment, names))
           .with_device(rec.path);
   const auto is_needed = [&](SensorId sn) { return std::find(needed.begin(), needed.end(), sn) != needed.end(); };
+
+  // Units: a recording holds SI values (FORMAT.md: m/s², µT, rad/s). On the
+  // rig the board is still or turns slowly about its centre, so the
+  // accelerometer's magnitude averages about g and the magnetometer's the
+  // Earth's field (25–65 µT, WMM); values in g, mg, gauss or nT are off by a
+  // factor of 10 or more, and every angle from them would be wrong.
+  {
+    std::array<double, 3> sum{};
+    for (const auto& s : rec.samples) sum[record::sensor_index(s.sensor)] += s.value.norm();
+    const auto check = [&](SensorId sn, double lo, double hi, const char* expected,
+                           std::initializer_list<std::pair<double, const char*>> likely) -> Status {
+      const size_t k = record::sensor_index(sn);
+      if (!is_needed(sn) || n[k] == 0) return {};
+      const double mean = sum[k] / static_cast<double>(n[k]);
+      if (mean >= lo && mean <= hi) return {};
+      std::string guess;
+      for (const auto& [factor, unit] : likely)
+        if (mean * factor >= lo && mean * factor <= hi) guess = fmt::format(": they look like {}", unit);
+      return make_error(ErrorKind::InvalidArgument,
+                        fmt::format("the {}'s values average {:.4g} {} in magnitude, where the rig gives {}{}, not the "
+                                    "{} a recording holds (wrong units written)",
+                                    record::sensor_name(sn), mean, record::sensor_unit(sn), expected, guess,
+                                    record::sensor_unit(sn)))
+          .with_device(rec.path);
+    };
+    IMULAB_TRY(check(SensorId::Accel, 7.0, 13.0, "about g = 9.81 m/s^2",
+                     {{units::kStandardGravity_mps2, "g"}, {units::kStandardGravity_mps2 / 1000.0, "mg"}}));
+    IMULAB_TRY(check(SensorId::Mag, 10.0, 150.0, "the Earth's field (25 to 65 uT)", {{100.0, "gauss"}, {0.001, "nT"}}));
+  }
 
   // Saturated samples (an axis at the end of its range, the driver's flag)
   // bias every mean and fit they are in: left out and counted, except the

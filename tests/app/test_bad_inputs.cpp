@@ -484,6 +484,17 @@ TEST(BadInputs, StudyFromBadRecordingsIsOneLine) {
   craft_study(nan, "mag", [](S& v) { nth(v, SensorId::Mag, 250).sample.value[1] = std::nan(""); });
   const std::string unchanged = study_copy("crafted_unchanged");  // the crafting itself breaks nothing
   craft_study(unchanged, "mag", [](S&) {});
+  // Wrong units written: the accelerometer in g, the magnetometer in gauss.
+  const std::string in_g = study_copy("in_g");
+  alter_study(in_g, "accel_range", [](S& v) {
+    for (auto& s : v)
+      if (s.sensor == SensorId::Accel) s.sample.value /= 9.80665;
+  });
+  const std::string in_gauss = study_copy("in_gauss");
+  alter_study(in_gauss, "mag", [](S& v) {
+    for (auto& s : v)
+      if (s.sensor == SensorId::Mag) s.sample.value /= 100.0;
+  });
   const std::string no_mag = study_copy("no_mag");
   alter_study(no_mag, "mag", [](S& v) { std::erase_if(v, [](const record::SampleRecord& s) { return s.sensor == SensorId::Mag; }); });
   // Another study's recording (seed 5) among seed 4's.
@@ -510,6 +521,8 @@ TEST(BadInputs, StudyFromBadRecordingsIsOneLine) {
   expect_study_error("constant", study_from(constant, {"gyro"}), {study_recording(constant, "gyro"), "gyroscope axis z is constant"});
   expect_study_error("gap", study_from(gap, {"allan"}), {study_recording(gap, "allan"), "gyroscope sample", "gap of 2", "uniform sampling"});
   expect_study_error("cut short", study_from(cut, {"calibration"}), {study_recording(cut, "calibration"), "window", "ends at t = 6", "cut short"});
+  expect_study_error("accelerometer in g", study_from(in_g, {"accel_range"}), {study_recording(in_g, "accel_range"), "accelerometer's values average 1", "look like g,"});
+  expect_study_error("magnetometer in gauss", study_from(in_gauss, {"mag"}), {study_recording(in_gauss, "mag"), "magnetometer's values average 0.", "look like gauss"});
   expect_study_error("no magnetometer", study_from(no_mag, {"mag"}), {study_recording(no_mag, "mag"), "no magnetometer samples", "another sensor set"});
   expect_study_error("another study", study_from(mixed, {"calibration", "accel_range"}), {study_recording(mixed, "accel_range"), "another study", "seed 5"});
   expect_study_error("missing, asked for", study_from(missing, {"mag"}), {missing, "no recording of \"mag\""});
