@@ -3,10 +3,22 @@
 #include <sys/mman.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <string>
 
 namespace imulab::runtime {
 namespace {
+
+// Kilobytes of locked memory ("VmLck:" of /proc/self/status, proc(5)), or -1
+// when it cannot be read.
+long locked_kilobytes() {
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("VmLck:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
+  return -1;
+}
 
 class LinuxRealtimeOs final : public RealtimeOs {
  public:
@@ -24,7 +36,13 @@ class LinuxRealtimeOs final : public RealtimeOs {
     sp.sched_priority = priority;
     return sched_setscheduler(0, policy, &sp) == 0 ? 0 : errno;
   }
-  int lock_memory() override { return mlockall(MCL_CURRENT | MCL_FUTURE) == 0 ? 0 : errno; }
+  int lock_memory() override {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) return errno;
+    // AddressSanitizer and ThreadSanitizer intercept mlockall as a no-op that
+    // returns 0 (their shadow memory cannot be locked): believe the kernel's
+    // count of locked pages, not the return value.
+    return locked_kilobytes() == 0 ? ENOTSUP : 0;
+  }
   int unlock_memory() override { return munlockall() == 0 ? 0 : errno; }
   int get_affinity(cpu_set_t& cpus) override { return sched_getaffinity(0, sizeof cpus, &cpus) == 0 ? 0 : errno; }
   int set_affinity(const cpu_set_t& cpus) override {
@@ -50,6 +68,8 @@ const char* fifo_hint(int e) {
                     : "kernel refused";
 }
 const char* memlock_hint(int e) {
+  if (e == ENOTSUP)
+    return "it returned success but /proc/self/status counts 0 kB locked (a sanitizer build makes mlockall a no-op)";
   return (e == EPERM || e == ENOMEM || e == EAGAIN) ? "needs CAP_IPC_LOCK or a larger RLIMIT_MEMLOCK (ulimit -l)"
                                                     : "kernel refused";
 }
