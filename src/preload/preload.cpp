@@ -609,9 +609,8 @@ int faccessat(int dirfd, const char* path, int mode, int flags) noexcept {
 
 // std::filesystem (libstdc++) calls stat(), lstat() and fstat64(); the
 // fstatat pair covers programs that use the *at() forms, statx() the
-// coreutils (ls -l, stat). Not covered: the pre-2.33 glibc __xstat family
-// (binaries built against an older glibc). On x86-64 and
-// aarch64 struct stat64 is struct stat.
+// coreutils (ls -l, stat), the __xstat family below older binaries. On
+// x86-64 and aarch64 struct stat64 is struct stat.
 static_assert(sizeof(struct stat) == sizeof(struct stat64));
 
 int stat(const char* path, struct stat* st) noexcept {
@@ -652,6 +651,58 @@ int fstat64(int fd, struct stat64* st) noexcept {
   const int rc = real_fstat64(fd, st);
   if (rc == 0 && served) imulab::preload::make_device_stat(reinterpret_cast<struct stat*>(st));
   return rc;
+}
+
+// The pre-2.33 glibc entry points behind stat() and fstat(): binaries built
+// against an older glibc call them, and so does ThreadSanitizer's fstat()
+// interceptor (GCC 12), which forwards to __fxstat. `ver` is glibc's
+// _STAT_VER, passed on; on x86-64 and aarch64 the layout is struct stat.
+using XstatFn = int (*)(int, const char*, struct stat*);
+using FxstatFn = int (*)(int, int, struct stat*);
+
+static int xstat_via(XstatFn real, int ver, const char* path, struct stat* st) {
+  if (imulab::preload::stat_served_path(AT_FDCWD, path, st)) return 0;
+  if (real == nullptr) {
+    errno = ENOSYS;
+    return -1;
+  }
+  return real(ver, path, st);
+}
+
+static int fxstat_via(FxstatFn real, int ver, int fd, struct stat* st) {
+  if (real == nullptr) {
+    errno = ENOSYS;
+    return -1;
+  }
+  const bool served = is_served_fd(fd);
+  const int rc = real(ver, fd, st);
+  if (rc == 0 && served) imulab::preload::make_device_stat(st);
+  return rc;
+}
+
+int __xstat(int ver, const char* path, struct stat* st) noexcept {
+  static const auto real = imulab::preload::next_symbol<XstatFn>("__xstat");
+  return xstat_via(real, ver, path, st);
+}
+int __xstat64(int ver, const char* path, struct stat* st) noexcept {
+  static const auto real = imulab::preload::next_symbol<XstatFn>("__xstat64");
+  return xstat_via(real, ver, path, st);
+}
+int __lxstat(int ver, const char* path, struct stat* st) noexcept {
+  static const auto real = imulab::preload::next_symbol<XstatFn>("__lxstat");
+  return xstat_via(real, ver, path, st);
+}
+int __lxstat64(int ver, const char* path, struct stat* st) noexcept {
+  static const auto real = imulab::preload::next_symbol<XstatFn>("__lxstat64");
+  return xstat_via(real, ver, path, st);
+}
+int __fxstat(int ver, int fd, struct stat* st) noexcept {
+  static const auto real = imulab::preload::next_symbol<FxstatFn>("__fxstat");
+  return fxstat_via(real, ver, fd, st);
+}
+int __fxstat64(int ver, int fd, struct stat* st) noexcept {
+  static const auto real = imulab::preload::next_symbol<FxstatFn>("__fxstat64");
+  return fxstat_via(real, ver, fd, st);
 }
 
 // fstatat(fd, "", st, AT_EMPTY_PATH) is fstat(fd).

@@ -197,7 +197,10 @@ TEST(EvalBroadCli, TheGoodTrialIsScoredAndItsLostTrackingCounted) {
   auto r = run_command({imulab_binary(), "eval", "broad", std::filesystem::path(path).parent_path().string(), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out.find("null"), std::string::npos) << r.out;  // nlohmann writes a NaN as null
-  for (const auto& f : json::parse(r.out)["filters"]) {
+  // Named: a range-for over json::parse(...)["filters"] would iterate a
+  // temporary already destroyed (found by ThreadSanitizer as use-after-free).
+  const json report = json::parse(r.out);
+  for (const auto& f : report["filters"]) {
     EXPECT_EQ(f["trials"][0]["samples"], 2001 - 10) << f["filter"];
     EXPECT_EQ(f["trials"][0]["reference_lost"], 10) << f["filter"];  // left out of the mean, counted
   }

@@ -4,6 +4,7 @@
 // /dev/i2c-1, compared with the same reads done in-process on an
 // EmulatedStick's bus (this program's own copy of the emulator; the
 // preload's copy is hidden inside the .so).
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <linux/i2c-dev.h>
 #include <linux/i2c.h>
@@ -135,6 +136,37 @@ TEST_F(Probe, TheNodeLooksLikeAnI2cCharacterDevice) {
   EXPECT_TRUE(S_ISCHR(fst.st_mode));
   EXPECT_EQ(fst.st_rdev, st.st_rdev);
   EXPECT_EQ(::fcntl(fd, F_GETFD) & FD_CLOEXEC, FD_CLOEXEC);  // O_CLOEXEC honoured
+  ::close(fd);
+}
+
+// Binaries built against glibc before 2.33 call __xstat/__lxstat/__fxstat
+// (and so does ThreadSanitizer's fstat); their first argument is _STAT_VER.
+TEST_F(Probe, TheOldGlibcStatEntryPointsSeeTheDeviceToo) {
+#if defined(__x86_64__)
+  constexpr int kStatVer = 1;
+#else
+  constexpr int kStatVer = 0;
+#endif
+  using PathStat = int (*)(int, const char*, struct stat*);
+  using FdStat = int (*)(int, int, struct stat*);
+  const int fd = ::open("/dev/i2c-1", O_RDWR | O_CLOEXEC);
+  ASSERT_GE(fd, 0) << std::strerror(errno);
+  for (const char* name : {"__xstat", "__xstat64", "__lxstat", "__lxstat64"}) {
+    const auto fn = reinterpret_cast<PathStat>(::dlsym(RTLD_DEFAULT, name));
+    ASSERT_NE(fn, nullptr) << name;
+    struct stat st {};
+    ASSERT_EQ(fn(kStatVer, "/dev/i2c-1", &st), 0) << name << ": " << std::strerror(errno);
+    EXPECT_TRUE(S_ISCHR(st.st_mode)) << name;
+    EXPECT_EQ(major(st.st_rdev), 89u) << name;
+  }
+  for (const char* name : {"__fxstat", "__fxstat64"}) {
+    const auto fn = reinterpret_cast<FdStat>(::dlsym(RTLD_DEFAULT, name));
+    ASSERT_NE(fn, nullptr) << name;
+    struct stat st {};
+    ASSERT_EQ(fn(kStatVer, fd, &st), 0) << name << ": " << std::strerror(errno);
+    EXPECT_TRUE(S_ISCHR(st.st_mode)) << name;
+    EXPECT_EQ(minor(st.st_rdev), 1u) << name;
+  }
   ::close(fd);
 }
 

@@ -114,8 +114,9 @@ std::string allocating_sites() {
     std::string what, who;
     for (int f = 0; f < g_stack_depth[i]; ++f) {
       const std::string fn = demangled(g_stacks[i][f]);
-      // Frame 0 is counted() (internal, unnamed); then operator new.
-      if (fn == "?" || fn.find("operator new") != std::string::npos) continue;
+      // Frame 0 is counted() (internal, unnamed), or under ThreadSanitizer
+      // its interceptor of backtrace() first; then operator new.
+      if (fn == "?" || fn == "backtrace" || fn.find("operator new") != std::string::npos) continue;
       if (what.empty()) what = fn;
       if (fn.rfind("imulab::", 0) == 0) {
         who = fn;
