@@ -28,17 +28,13 @@ std::string vec(const Vec3& v) { return "[" + num(v.x()) + ", " + num(v.y()) + "
 std::string mat(const Mat3& m) {
   return "[" + vec(m.row(0).transpose()) + ", " + vec(m.row(1).transpose()) + ", " + vec(m.row(2).transpose()) + "]";
 }
+// A TOML string as toml++ quotes it: every control character escaped (TOML
+// 1.0 §String), which a hand-written quoting had missed for \r (found by
+// fuzz_calibration).
 std::string str(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (c == '\n') {
-      out += "\\n";
-      continue;
-    }
-    out += c;
-  }
-  return out + "\"";
+  std::ostringstream out;
+  out << toml::value<std::string>(s);
+  return out.str();
 }
 
 // ---- reading ----

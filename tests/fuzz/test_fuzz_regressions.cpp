@@ -39,6 +39,28 @@ TEST(FuzzRegression, CalibrationTomlErrorQuotingALineBreak) {
   EXPECT_NE(r.error().to_string().find("line 3"), std::string::npos) << r.error().to_string();
 }
 
+// fuzz.calibration, crash-09c8477b (the long run of 2026-12-22): a chip_id
+// holding carriage returns (written "\r" in the file) was written back
+// unescaped, which TOML forbids, so the file the program wrote did not read.
+TEST(FuzzRegression, CalibrationStringsWithControlCharactersRoundTrip) {
+  const std::string text = std::string("format = \"imulab-calibration\"\nversion = 2\n") +
+                           "created = \"2026-12-14T03:26:46Z\"\n[gyro]\n" +
+                           "chip_id = \"ITG-3200\\ra\\u0001b\\u007fc\\td\"\nmethod = \"temperature-polynomial\"\n" +
+                           "reference_temperature_c = 26.85\nbias_rad_s = [0.01, -0.02, 0.03]\n" +
+                           "bias_sigma_rad_s = [0.001, 0.001, 0.001]\n" +
+                           "temperature_coefficients = [[-0.0025, 0.0007, 0.0001]]\n" +
+                           "temperature_coefficients_sigma = [[1e-4, 1e-4, 1e-4]]\n";
+  auto first = calib::parse_calibration(text, "fuzz.toml");
+  ASSERT_TRUE(first) << first.error().to_string();
+  ASSERT_TRUE(first->gyro);
+  EXPECT_EQ(first->gyro->chip_id, "ITG-3200\ra\x01" "b\x7f" "c\td");
+  const std::string written = calib::to_toml(*first);
+  auto again = calib::parse_calibration(written, "written back");
+  ASSERT_TRUE(again) << again.error().to_string() << "\n" << written;
+  ASSERT_TRUE(again->gyro);
+  EXPECT_EQ(again->gyro->chip_id, first->gyro->chip_id);
+}
+
 // fuzz.stick_config, crash-fc3043c9: `accelerometer = tru` then a line break.
 TEST(FuzzRegression, StickConfigTomlErrorQuotingALineBreak) {
   auto r = sim::parse_stick_config("seed = 7\naccelerometer = tru\ngyro_address = 0x68\n", "fuzz.toml");
