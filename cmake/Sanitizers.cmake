@@ -9,6 +9,7 @@ set(IMULAB_SANITIZE_LABEL "")
 set(IMULAB_SANITIZER_RUNTIME "")  # the shared runtime to preload before libimulab_preload.so
 if(IMULAB_SANITIZE)
   string(REPLACE ";" "," _imulab_san "${IMULAB_SANITIZE}")
+  set(IMULAB_SANITIZE_LIST ${_imulab_san})  # "address,undefined": for -fsanitize= of builds outside this one
   if(_imulab_san MATCHES "thread" AND _imulab_san MATCHES "address")
     message(FATAL_ERROR "IMULAB_SANITIZE: thread and address cannot be combined; use two build directories")
   endif()

@@ -5,9 +5,18 @@ function(imulab_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
+  # A sanitized build's peak memory is mostly the sanitizer's (shadow memory,
+  # AddressSanitizer's quarantine of freed blocks): the memory-bound tests
+  # still run the program there, but assert their bounds only when this is 1.
+  if(IMULAB_SANITIZE_LABEL)
+    set(memory_measurable 0)
+  else()
+    set(memory_measurable 1)
+  endif()
   target_compile_definitions(${name} PRIVATE
     IMULAB_SHARED_DATA_DIR="${IMULAB_SHARED_DATA_DIR}"
-    IMULAB_BINARY_DIR="${PROJECT_BINARY_DIR}")
+    IMULAB_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    IMULAB_MEMORY_IS_MEASURABLE=${memory_measurable})
   if(IMULAB_SANITIZE_LABEL)
     list(APPEND T_LABELS ${IMULAB_SANITIZE_LABEL})
   endif()

@@ -2,6 +2,7 @@
 # ctest (label e2e): install the library from the build tree into a fresh
 # prefix, then build and run examples/consumer against it twice: with
 # CMake's find_package(imulab) and with pkg-config --cflags --libs imulab.
+# CXXFLAGS and LDFLAGS, if set, reach both builds (a sanitized build's test sets them).
 # Arguments: the build tree, the consumer's source directory, a scratch dir.
 set -euo pipefail
 build=$1 src=$2 work=$3
@@ -17,6 +18,6 @@ cmake --build "$work/cmake-build" > "$work/build.log"
 
 export PKG_CONFIG_PATH=$prefix/lib/pkgconfig
 # shellcheck disable=SC2046  # the flags are words
-c++ -O1 "$src/main.cpp" -o "$work/vqf_pkgconfig" $(pkg-config --cflags --libs imulab)
+c++ ${CXXFLAGS:-} -O1 "$src/main.cpp" -o "$work/vqf_pkgconfig" $(pkg-config --cflags --libs imulab) ${LDFLAGS:-}
 "$work/vqf_pkgconfig"
 echo "consumer: find_package and pkg-config builds ran"

@@ -162,7 +162,9 @@ TEST(EvalBroadCli, MemoryIsBoundedByTheLargestTrialNotByAllOfThem) {
     EXPECT_LT(j["filters"][0]["trials"][1]["inclination_deg"].get<double>(), 0.5);  // the filter really ran
     const double bound = bound_kb(kRows, offline);
     EXPECT_GT(r.max_rss_kb, 0);
-    EXPECT_LE(static_cast<double>(r.max_rss_kb), bound) << filters.back() << ": peak " << r.max_rss_kb << " kB";
+    if (IMULAB_MEMORY_IS_MEASURABLE) {
+      EXPECT_LE(static_cast<double>(r.max_rss_kb), bound) << filters.back() << ": peak " << r.max_rss_kb << " kB";
+    }
     std::printf("eval broad %s, 2 x 600000 rows: peak %ld kB, bound %.0f kB\n", filters.back().c_str(), r.max_rss_kb,
                 bound);
   }

@@ -296,7 +296,9 @@ TEST(ServeServer, AClientThatNeverReadsIsBoundedAndStallsNoOne) {
   EXPECT_LE(s.max_queued_bytes, o.queue.max_bytes);
   // Memory: the bound is the queue (512 KiB) + one frame in flight + Beast's
   // buffers; 47 MiB went past. Stated bound: RSS grows less than 8 MiB.
-  EXPECT_LT(rss_after - rss_before, 8 * 1024) << "RSS " << rss_before << " -> " << rss_after << " KiB";
+  if (IMULAB_MEMORY_IS_MEASURABLE) {
+    EXPECT_LT(rss_after - rss_before, 8 * 1024) << "RSS " << rss_before << " -> " << rss_after << " KiB";
+  }
   // Never blocked: a broadcast is a copy and a push under a lock. The median
   // is the cost; the worst is this loaded 2-core machine's scheduling (48 ms
   // seen with 4 builds running). Blocked on the stuck client it would never return.

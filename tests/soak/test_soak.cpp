@@ -79,7 +79,9 @@ TEST(Soak, SeededFaultsInVirtualTimeAreAllCountedAndTheRecordingIsWhole) {
   for (size_t k = 0; k < kFaultKinds; ++k) EXPECT_GE(r.injected[k], 1u) << fault_name(static_cast<FaultKind>(k));
   // Memory flat: after the warm-up the resident set grows by at most 1 MiB.
   EXPECT_GT(r.rss_after_warmup_kib, 0);
-  EXPECT_LE(r.rss_max_kib - r.rss_after_warmup_kib, 1024);
+  if (IMULAB_MEMORY_IS_MEASURABLE) {
+    EXPECT_LE(r.rss_max_kib - r.rss_after_warmup_kib, 1024);
+  }
   std::filesystem::remove_all(c.directory);
 }
 

@@ -128,7 +128,9 @@ TEST(AllanCli, MemoryIsBoundedByTheSamplesAnalysedNotByTheFile) {
   const double analysed = gyro_samples * (1.0 + 100.0 / 125.0);  // and the 100 Hz accelerometer's
   const double bound_kb = 16.0 * 1024.0 + 100.0 * analysed / 1024.0;
   EXPECT_GT(r.max_rss_kb, 0);
-  EXPECT_LE(static_cast<double>(r.max_rss_kb), bound_kb) << "peak " << r.max_rss_kb << " kB";
+  if (IMULAB_MEMORY_IS_MEASURABLE) {
+    EXPECT_LE(static_cast<double>(r.max_rss_kb), bound_kb) << "peak " << r.max_rss_kb << " kB";
+  }
   std::printf("allan, 600 s: peak %ld kB, bound %.0f kB, recording %ju bytes\n", r.max_rss_kb, bound_kb,
               static_cast<uintmax_t>(std::filesystem::file_size(path)));
 }
