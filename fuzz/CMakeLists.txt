@@ -37,6 +37,9 @@ imulab_fuzzer(broad_shapes SOURCES fuzz_broad_shapes.cpp LIBS imulab_eval HDF5::
 imulab_fuzzer(cli_specs SOURCES fuzz_cli_specs.cpp ${PROJECT_SOURCE_DIR}/src/mqtt/payload.cpp
               LIBS imulab_eval imulab_calib imulab_sim imulab_adxl345 imulab_record imulab_fusion
                    nlohmann_json::nlohmann_json)
+# What a subscriber decodes off the broker; payload.cpp alone, as above.
+imulab_fuzzer(mqtt_payload SOURCES fuzz_mqtt_payload.cpp ${PROJECT_SOURCE_DIR}/src/mqtt/payload.cpp
+              LIBS imulab_record imulab_processing imulab_fusion nlohmann_json::nlohmann_json)
 # protocol.cpp alone: the server's other sources (Beast, the live loop) are
 # not needed to parse a message.
 imulab_fuzzer(serve_message SOURCES fuzz_serve_message.cpp ${PROJECT_SOURCE_DIR}/src/serve/protocol.cpp

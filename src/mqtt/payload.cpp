@@ -4,6 +4,8 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <utility>
 #include <nlohmann/json.hpp>
 
 #include "fusion/filter.hpp"
@@ -62,6 +64,26 @@ struct Reader {
   double f64() { return std::bit_cast<double>(u(8)); }
 };
 
+// A JSON integer of PAYLOAD.md as T. nlohmann's get<T>() converts with a
+// plain cast, which for a float beyond T's range (or a negative number into
+// an unsigned T) is undefined behaviour (found by fuzz_mqtt_payload), so the
+// number must be an integer and fit.
+template <typename T>
+T integer(const nlohmann::json& v) {
+  if (v.is_number_unsigned()) {
+    const auto u = v.get<uint64_t>();
+    if (u <= static_cast<uint64_t>(std::numeric_limits<T>::max())) return static_cast<T>(u);
+  } else if (v.is_number_integer()) {
+    const auto i = v.get<int64_t>();
+    if (std::cmp_greater_equal(i, std::numeric_limits<T>::min()) && std::cmp_less_equal(i, std::numeric_limits<T>::max()))
+      return static_cast<T>(i);
+  }
+  throw nlohmann::json::other_error::create(
+      501, v.dump() + " is not an integer within " + std::to_string(std::numeric_limits<T>::min()) + ".." +
+               std::to_string(std::numeric_limits<T>::max()),
+      nullptr);
+}
+
 nlohmann::json counters_json(const devices::DeviceCounters& c) {
   return {{"samples", c.samples},       {"bus_errors", c.bus_errors},
           {"not_ready", c.not_ready},   {"saturated", c.saturated},
@@ -70,14 +92,14 @@ nlohmann::json counters_json(const devices::DeviceCounters& c) {
 }
 devices::DeviceCounters counters_from_json(const nlohmann::json& c) {
   devices::DeviceCounters d;
-  d.samples = c.at("samples").get<uint64_t>();
-  d.bus_errors = c.at("bus_errors").get<uint64_t>();
-  d.not_ready = c.at("not_ready").get<uint64_t>();
-  d.saturated = c.at("saturated").get<uint64_t>();
-  d.overflows = c.at("overflows").get<uint64_t>();
-  d.config_checks = c.at("config_checks").get<uint64_t>();
-  d.config_mismatches = c.at("config_mismatches").get<uint64_t>();
-  d.reconfigurations = c.at("reconfigurations").get<uint64_t>();
+  d.samples = integer<uint64_t>(c.at("samples"));
+  d.bus_errors = integer<uint64_t>(c.at("bus_errors"));
+  d.not_ready = integer<uint64_t>(c.at("not_ready"));
+  d.saturated = integer<uint64_t>(c.at("saturated"));
+  d.overflows = integer<uint64_t>(c.at("overflows"));
+  d.config_checks = integer<uint64_t>(c.at("config_checks"));
+  d.config_mismatches = integer<uint64_t>(c.at("config_mismatches"));
+  d.reconfigurations = integer<uint64_t>(c.at("reconfigurations"));
   return d;
 }
 // The counters in a fixed order (binary health).
@@ -198,16 +220,16 @@ Result<SampleMessage> decode_sample(std::span<const uint8_t> payload) {
   try {
     const auto j = nlohmann::json::parse(payload.begin(), payload.end());
     IMULAB_TRY_ASSIGN(m.sample.sensor, sensor_from_name(j.at("sensor").get<std::string>()));
-    m.seq = j.at("seq").get<uint64_t>();
+    m.seq = integer<uint64_t>(j.at("seq"));
     m.sample.sequence = j.value("acq_seq", m.seq);
     auto& v = m.sample.sample;
-    v.t = Nanos(j.at("t_ns").get<int64_t>());
+    v.t = Nanos(integer<int64_t>(j.at("t_ns")));
     for (int i = 0; i < 3; ++i) {
-      v.raw[i] = j.at("raw").at(i).get<int16_t>();
+      v.raw[i] = integer<int16_t>(j.at("raw").at(i));
       const auto& x = j.at("value").at(i);
       v.value[i] = x.is_null() ? std::nan("") : x.get<double>();
     }
-    v.flags = j.at("flags").get<uint32_t>();
+    v.flags = integer<uint32_t>(j.at("flags"));
     if (j.contains("temperature_c")) m.sample.temperature_c = j["temperature_c"].get<double>();
     v.counters = counters_from_json(j.at("counters"));
   } catch (const nlohmann::json::exception& e) {
@@ -257,17 +279,27 @@ Result<OrientationMessage> decode_orientation(std::span<const uint8_t> payload) 
     m.flags = static_cast<uint32_t>(r.u(4));
     if (!r.ok || r.at != payload.size())
       return make_error(ErrorKind::Parse, "binary orientation: " + std::to_string(payload.size()) + " bytes (want 80)");
+    // The filter's estimate is never NaN or infinite, and the JSON form
+    // could not carry it (PAYLOAD.md): refused here as there (found by
+    // fuzz_mqtt_payload).
+    for (size_t i = 0; i < m.q_wxyz.size(); ++i)
+      if (!std::isfinite(m.q_wxyz[i]))
+        return make_error(ErrorKind::Parse, "binary orientation: q_wxyz[" + std::to_string(i) + "] is not finite");
+    for (size_t i = 0; i < m.gyro_bias_rad_s.size(); ++i)
+      if (!std::isfinite(m.gyro_bias_rad_s[i]))
+        return make_error(ErrorKind::Parse,
+                          "binary orientation: gyro_bias_rad_s[" + std::to_string(i) + "] is not finite");
     return m;
   }
   try {
     const auto j = nlohmann::json::parse(payload.begin(), payload.end());
-    m.seq = j.at("seq").get<uint64_t>();
-    m.t_ns = j.at("t_ns").get<int64_t>();
+    m.seq = integer<uint64_t>(j.at("seq"));
+    m.t_ns = integer<int64_t>(j.at("t_ns"));
     m.filter = j.value("filter", "");
     if (j.value("frame", "") != "ENU") return make_error(ErrorKind::Parse, "JSON orientation: frame is not \"ENU\"");
     m.q_wxyz = j.at("q_wxyz").get<std::array<double, 4>>();
     m.gyro_bias_rad_s = j.at("gyro_bias_rad_s").get<std::array<double, 3>>();
-    m.flags = j.at("flags").get<uint32_t>();
+    m.flags = integer<uint32_t>(j.at("flags"));
     if (j.contains("roll_deg"))
       m.roll_pitch_heading_deg = std::array<double, 3>{j.at("roll_deg").get<double>(), j.at("pitch_deg").get<double>(),
                                                        j.at("heading_deg").get<double>()};
@@ -352,29 +384,29 @@ Result<HealthMessage> decode_health(std::span<const uint8_t> payload) {
   }
   try {
     const auto j = nlohmann::json::parse(payload.begin(), payload.end());
-    m.seq = j.at("seq").get<uint64_t>();
-    m.t_ns = j.at("t_ns").get<int64_t>();
+    m.seq = integer<uint64_t>(j.at("seq"));
+    m.t_ns = integer<int64_t>(j.at("t_ns"));
     m.final = j.at("final").get<bool>();
-    m.cycles = j.at("loop").at("cycles").get<uint64_t>();
-    m.overruns = j.at("loop").at("overruns").get<uint64_t>();
-    m.skipped_periods = j.at("loop").at("skipped_periods").get<uint64_t>();
+    m.cycles = integer<uint64_t>(j.at("loop").at("cycles"));
+    m.overruns = integer<uint64_t>(j.at("loop").at("overruns"));
+    m.skipped_periods = integer<uint64_t>(j.at("loop").at("skipped_periods"));
     for (const auto& [name, v] : j.at("sensors").items()) {
       IMULAB_TRY_ASSIGN(const auto sensor, sensor_from_name(name));
       SensorHealth h;
-      h.samples = v.at("samples").get<uint64_t>();
-      h.dropped = v.at("dropped").get<uint64_t>();
-      if (!v.at("errors").is_null()) h.errors = v.at("errors").get<uint64_t>();
-      h.acq_seq = v.at("acq_seq").get<uint64_t>();
+      h.samples = integer<uint64_t>(v.at("samples"));
+      h.dropped = integer<uint64_t>(v.at("dropped"));
+      if (!v.at("errors").is_null()) h.errors = integer<uint64_t>(v.at("errors"));
+      h.acq_seq = integer<uint64_t>(v.at("acq_seq"));
       h.counters = counters_from_json(v.at("counters"));
       m.sensors[devices::sensor_index(sensor)] = h;
     }
     const auto& p = j.at("publisher");
-    m.publisher.queued = p.at("queued").get<uint64_t>();
-    m.publisher.published = p.at("published").get<uint64_t>();
-    m.publisher.acknowledged = p.at("acknowledged").get<uint64_t>();
-    m.publisher.dropped = p.at("dropped").get<uint64_t>();
-    m.publisher.refused = p.at("refused").get<uint64_t>();
-    m.publisher.reconnects = p.at("reconnects").get<uint64_t>();
+    m.publisher.queued = integer<uint64_t>(p.at("queued"));
+    m.publisher.published = integer<uint64_t>(p.at("published"));
+    m.publisher.acknowledged = integer<uint64_t>(p.at("acknowledged"));
+    m.publisher.dropped = integer<uint64_t>(p.at("dropped"));
+    m.publisher.refused = integer<uint64_t>(p.at("refused"));
+    m.publisher.reconnects = integer<uint64_t>(p.at("reconnects"));
   } catch (const nlohmann::json::exception& e) {
     return make_error(ErrorKind::Parse, std::string("JSON health: ") + e.what());
   }

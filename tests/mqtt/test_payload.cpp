@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <tuple>
 #include <nlohmann/json.hpp>
 
 #include "fusion/filter.hpp"
@@ -212,6 +214,42 @@ TEST(MqttPayload, CutOrForeignOrientationAndHealthAreErrors) {
   auto f = decode_orientation(std::vector<uint8_t>(wrong_frame.begin(), wrong_frame.end()));
   ASSERT_FALSE(f);
   EXPECT_NE(f.error().to_string().find("ENU"), std::string::npos);
+}
+
+// fuzz.mqtt_payload, crash-0ef39afe: a binary orientation holding a NaN
+// (which no filter publishes and JSON could not carry) was accepted.
+TEST(MqttPayload, ABinaryOrientationWithANonFiniteNumberIsRefusedNamingIt) {
+  OrientationMessage m = orientation();
+  m.q_wxyz[2] = std::numeric_limits<double>::quiet_NaN();
+  auto q = decode_orientation(encode_binary(m));
+  ASSERT_FALSE(q);
+  EXPECT_NE(q.error().to_string().find("q_wxyz[2] is not finite"), std::string::npos) << q.error().to_string();
+  m = orientation();
+  m.gyro_bias_rad_s[0] = -std::numeric_limits<double>::infinity();
+  auto b = decode_orientation(encode_binary(m));
+  ASSERT_FALSE(b);
+  EXPECT_NE(b.error().to_string().find("gyro_bias_rad_s[0] is not finite"), std::string::npos) << b.error().to_string();
+}
+
+// fuzz.mqtt_payload, crash-82ce3e16: a raw count of 1.2e112 went through
+// nlohmann's get<int16_t>(), a cast with undefined behaviour; every
+// integer of PAYLOAD.md must now be an integer within its type.
+TEST(MqttPayload, AJsonIntegerOutOfItsTypeOrNotAnIntegerIsRefused) {
+  const std::string good = encode_json(SampleMessage{gyro_sample(), 77});
+  ASSERT_TRUE(decode_sample(std::vector<uint8_t>(good.begin(), good.end())));
+  for (const auto& [field, value, what] :
+       {std::tuple{"raw", "[1.2e112, 0, 0]", "1.2e+112 is not an integer within -32768..32767"},
+        std::tuple{"raw", "[40000, 0, 0]", "40000 is not an integer within -32768..32767"},
+        std::tuple{"raw", "[2.5, 0, 0]", "2.5 is not an integer"},
+        std::tuple{"seq", "-1", "-1 is not an integer within 0..18446744073709551615"},
+        std::tuple{"flags", "4294967296", "4294967296 is not an integer within 0..4294967295"}}) {
+    auto j = nlohmann::json::parse(good);
+    j[field] = nlohmann::json::parse(value);
+    const std::string text = j.dump();
+    auto r = decode_sample(std::vector<uint8_t>(text.begin(), text.end()));
+    ASSERT_FALSE(r) << field << " = " << value;
+    EXPECT_NE(r.error().to_string().find(what), std::string::npos) << r.error().to_string();
+  }
 }
 
 }  // namespace
